@@ -1,0 +1,194 @@
+//! Per-frame figures (SPEC §6), computed from positions in f64.
+//!
+//! - `max_point_depth_m`: deepest mass point inside the true radius `r`, 0 if none.
+//! - `max_face_depth_m`: `r` minus the distance from the centre to the nearest
+//!   point of each cloth triangle, max over triangles, 0 if none reaches inside.
+//! - `points_inside`: points with `|p - c| < r`.
+//! - `kinetic_j`: `sum m |v|^2 / 2`.
+//! - `potential_j`: gravitational `-sum m g . p` plus elastic `sum k (|p_i - p_j| - l)^2 / 2`.
+//! - `max_strain`: max over springs of `(|p_i - p_j| - l) / l`.
+//! - `finite`: every position and velocity is finite.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::fabric::Fabric;
+use crate::real::V3;
+
+/// The sphere as metrics see it: centre and true radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereAt {
+    pub center: [f64; 3],
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct FrameMetrics {
+    pub frame: u64,
+    pub time_s: f64,
+    pub max_point_depth_m: f64,
+    pub max_face_depth_m: f64,
+    pub points_inside: u64,
+    pub kinetic_j: f64,
+    pub potential_j: f64,
+    pub max_strain: f64,
+    pub finite: bool,
+}
+
+impl FrameMetrics {
+    pub const CSV_HEADER: &'static str =
+        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain";
+
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{:.9},{:.6e},{:.6e},{},{:.9e},{:.9e},{:.6e}",
+            self.frame,
+            self.time_s,
+            self.max_point_depth_m,
+            self.max_face_depth_m,
+            self.points_inside,
+            self.kinetic_j,
+            self.potential_j,
+            self.max_strain
+        )
+    }
+}
+
+/// Grids at least this large compute metrics in parallel.
+const PARALLEL_POINTS: usize = 16_384;
+
+pub fn compute(
+    fabric: &Fabric,
+    gravity: [f64; 3],
+    pos: &[[f64; 3]],
+    vel: &[[f64; 3]],
+    sphere: Option<SphereAt>,
+) -> FrameMetrics {
+    let m = fabric.point_mass;
+    let finite = pos.iter().chain(vel).all(|p| p.iter().all(|x| x.is_finite()));
+    let kinetic_j = 0.5 * m * vel.iter().map(|v| dot(*v, *v)).sum::<f64>();
+    let gravitational: f64 = -m * pos.iter().map(|p| dot(*p, gravity)).sum::<f64>();
+    let (mut elastic, mut max_strain) = (0.0, f64::NEG_INFINITY);
+    for (a, b, fi) in fabric.springs() {
+        let f = &fabric.families[fi];
+        let ext = norm(sub(pos[a], pos[b])) - f.rest_m;
+        elastic += 0.5 * f.k * ext * ext;
+        max_strain = max_strain.max(ext / f.rest_m);
+    }
+    let (mut max_point_depth_m, mut max_face_depth_m, mut points_inside) = (0.0, 0.0, 0);
+    if let Some(s) = sphere {
+        for p in pos {
+            let depth = s.radius - norm(sub(*p, s.center));
+            if depth > 0.0 {
+                points_inside += 1;
+                max_point_depth_m = f64::max(max_point_depth_m, depth);
+            }
+        }
+        let face_depth = |t: [usize; 3]| {
+            let q = closest_point_on_triangle(s.center, pos[t[0]], pos[t[1]], pos[t[2]]);
+            s.radius - norm(sub(q, s.center))
+        };
+        let tris: Vec<[usize; 3]>;
+        let deepest = if fabric.points() >= PARALLEL_POINTS {
+            tris = fabric.triangles().collect();
+            tris.par_iter().map(|t| face_depth(*t)).reduce(|| f64::NEG_INFINITY, f64::max)
+        } else {
+            fabric.triangles().map(face_depth).fold(f64::NEG_INFINITY, f64::max)
+        };
+        max_face_depth_m = deepest.max(0.0);
+    }
+    FrameMetrics {
+        frame: 0,
+        time_s: 0.0,
+        max_point_depth_m,
+        max_face_depth_m,
+        points_inside,
+        kinetic_j,
+        potential_j: gravitational + elastic,
+        max_strain,
+        finite,
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Nearest point of triangle `abc` to `p` (Ericson, Real-Time Collision Detection, 5.1.5).
+pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let (p, a, b, c) = (V3::of(p), V3::<f64>::of(a), V3::of(b), V3::of(c));
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a.to_f64();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b.to_f64();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (a + ab * (d1 / (d1 - d3))).to_f64();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c.to_f64();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (a + ac * (d2 / (d2 - d6))).to_f64();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))).to_f64();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (a + ab * (vb * denom) + ac * (vc * denom)).to_f64()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_point_regions() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
+        // Above the interior: straight down.
+        let q = closest_point_on_triangle([0.2, 0.7, 0.3], a, b, c);
+        assert!((q[0] - 0.2).abs() < 1e-12 && q[1] == 0.0 && (q[2] - 0.3).abs() < 1e-12, "{q:?}");
+        // Beyond a vertex.
+        assert_eq!(closest_point_on_triangle([-1.0, 0.5, -1.0], a, b, c), a);
+        // Beyond the hypotenuse.
+        let q = closest_point_on_triangle([1.0, 0.0, 1.0], a, b, c);
+        assert!((q[0] - 0.5).abs() < 1e-12 && (q[2] - 0.5).abs() < 1e-12);
+        // Beyond edge ab.
+        assert_eq!(closest_point_on_triangle([0.5, 1.0, -2.0], a, b, c), [0.5, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn face_depth_sees_a_sphere_between_points() {
+        // A flat 2 x 2 cloth whose single cell straddles a sphere poking up between its corners.
+        let mut s = crate::Scene::load("paper-static").unwrap();
+        s.cloth.nx = 2;
+        s.cloth.ny = 2;
+        s.cloth.origin_m = [-0.5, 0.0, -0.5];
+        let f = Fabric::from_scene(&s);
+        let pos = f.rest_positions.clone();
+        let vel = vec![[0.0; 3]; 4];
+        let sphere = SphereAt { center: [0.0, -0.25, 0.0], radius: 0.3 };
+        let m = compute(&f, [0.0, -9.8, 0.0], &pos, &vel, Some(sphere));
+        assert_eq!(m.points_inside, 0);
+        assert_eq!(m.max_point_depth_m, 0.0);
+        assert!((m.max_face_depth_m - 0.05).abs() < 1e-12, "{}", m.max_face_depth_m);
+        assert!(m.finite);
+        assert!(m.max_strain.abs() < 1e-12);
+    }
+}

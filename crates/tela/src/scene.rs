@@ -1,0 +1,568 @@
+//! Scenes as data: the TOML scene format, its defaults, and validation.
+//!
+//! This module is the one place where every parameter is documented with its
+//! unit and default. Units are SI throughout: metres, kilograms, seconds; y is up.
+//!
+//! | key | unit | default | meaning |
+//! |---|---|---|---|
+//! | `name` | - | file stem | scene name, used in reports |
+//! | `cloth.nx`, `cloth.ny` | points | 32, 32 | grid resolution along the cloth's two axes (>= 2 each) |
+//! | `cloth.width_m`, `cloth.height_m` | m | 1.0, 1.0 | cloth extent along its first and second axis |
+//! | `cloth.mass_kg` | kg | 512.0 | total mass, split evenly over the points |
+//! | `cloth.plane` | - | `"xz"` | `"xz"`: horizontal, i along +x, j along +z; `"xy"`: vertical, i along +x, j along -y |
+//! | `cloth.origin_m` | m | [-0.5, 1.0, -0.5] | position of grid point (0, 0) |
+//! | `cloth.pins` | grid index | [] | pinned points as `[i, j]`; negative counts from the end (`-1` = last) |
+//! | `springs.<type>.enabled` | - | structural, shear: true; bend: false | whether that spring type exists |
+//! | `springs.<type>.k_n_per_m` | N/m | 35000.0 | stiffness `k` |
+//! | `springs.<type>.c_ns_per_m` | N s/m | 100.0 | damping `c` along the spring axis |
+//! | `solver.integrator` | - | `"rk4"` | `"rk4"`, `"symplectic-euler"` or `"verlet"` |
+//! | `solver.dt_s` | s | 5e-6 | time step |
+//! | `solver.substeps` | steps | 400 | steps per frame |
+//! | `solver.frames` | frames | 800 | frames a run makes unless told otherwise |
+//! | `solver.gravity_m_s2` | m/s^2 | [0, -9.80665, 0] | gravity |
+//! | `collision.response` | - | `"ray-sphere"` | `"reflect"` (paper method 1) or `"ray-sphere"` (method 2) |
+//! | `collision.radius_offset` | - | true | grow the collision radius by `o = sqrt(r^2 + l^2/2) - r` |
+//! | `sphere.center_m` | m | [0, 0.5, 0] | sphere centre at frame 0 |
+//! | `sphere.radius_m` | m | 0.3 | true radius `r` |
+//! | `sphere.motion` | - | `{ kind = "static" }` | or `{ kind = "lerp", target_m, factor, switch_within_m }` |
+//! | `sphere.motion.target_m` | m | [0, 0.5, -0.5] | the far end of the back-and-forth motion |
+//! | `sphere.motion.factor` | 1/frame | 0.003 | per-frame lerp factor toward the target |
+//! | `sphere.motion.switch_within_m` | m | 0.01 | the target swaps ends once the centre is this close |
+//!
+//! A scene without a `[sphere]` table has no collider. Unknown keys are an error.
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+use crate::error::SceneError;
+
+/// The presets shipped with tela, by name, embedded so they work from any directory.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("paper-static", include_str!("../../../scenes/paper-static.toml")),
+    ("paper-moving", include_str!("../../../scenes/paper-moving.toml")),
+    ("drape-bend", include_str!("../../../scenes/drape-bend.toml")),
+];
+
+/// A whole scene: cloth, springs, solver settings, collision and collider.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Scene name (default: the file stem or preset name).
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub cloth: ClothParams,
+    #[serde(default)]
+    pub springs: SpringParams,
+    #[serde(default)]
+    pub solver: SolverParams,
+    #[serde(default)]
+    pub collision: CollisionParams,
+    /// The sphere collider; none if the table is absent.
+    #[serde(default)]
+    pub sphere: Option<SphereParams>,
+}
+
+/// Which plane the cloth grid starts in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Plane {
+    /// Horizontal: grid i along +x, j along +z.
+    #[default]
+    Xz,
+    /// Vertical: grid i along +x, j along -y (hanging down from the origin).
+    Xy,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClothParams {
+    /// Points along the first axis (default: 32).
+    pub nx: i64,
+    /// Points along the second axis (default: 32).
+    pub ny: i64,
+    /// Extent along the first axis in m (default: 1.0).
+    pub width_m: f64,
+    /// Extent along the second axis in m (default: 1.0).
+    pub height_m: f64,
+    /// Total mass in kg (default: 512.0).
+    pub mass_kg: f64,
+    /// Starting plane (default: xz).
+    pub plane: Plane,
+    /// Position of grid point (0, 0) in m (default: [-0.5, 1.0, -0.5]).
+    pub origin_m: [f64; 3],
+    /// Pinned grid points `[i, j]`; negative indices count from the end (default: none).
+    pub pins: Vec<[i64; 2]>,
+}
+
+impl Default for ClothParams {
+    fn default() -> Self {
+        Self {
+            nx: 32,
+            ny: 32,
+            width_m: 1.0,
+            height_m: 1.0,
+            mass_kg: 512.0,
+            plane: Plane::Xz,
+            origin_m: [-0.5, 1.0, -0.5],
+            pins: Vec::new(),
+        }
+    }
+}
+
+/// One spring type's switch and constants.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringFamilyParams {
+    /// Whether this spring type exists.
+    pub enabled: bool,
+    /// Stiffness in N/m (default: 35000).
+    #[serde(default = "default_k")]
+    pub k_n_per_m: f64,
+    /// Damping along the spring axis in N s/m (default: 100).
+    #[serde(default = "default_c")]
+    pub c_ns_per_m: f64,
+}
+
+fn default_k() -> f64 {
+    35000.0
+}
+fn default_c() -> f64 {
+    100.0
+}
+
+impl SpringFamilyParams {
+    fn on() -> Self {
+        Self {
+            enabled: true,
+            k_n_per_m: default_k(),
+            c_ns_per_m: default_c(),
+        }
+    }
+    fn off() -> Self {
+        Self {
+            enabled: false,
+            ..Self::on()
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpringParams {
+    /// Grid neighbours, rest length = spacing (default: on).
+    pub structural: SpringFamilyParams,
+    /// Both diagonals of each cell (default: on).
+    pub shear: SpringFamilyParams,
+    /// Neighbours two apart (default: off).
+    pub bend: SpringFamilyParams,
+}
+
+impl Default for SpringParams {
+    fn default() -> Self {
+        Self {
+            structural: SpringFamilyParams::on(),
+            shear: SpringFamilyParams::on(),
+            bend: SpringFamilyParams::off(),
+        }
+    }
+}
+
+/// Time integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Classic 4th-order Runge-Kutta, the paper's (4 force evaluations a step).
+    #[default]
+    Rk4,
+    /// Semi-implicit Euler: v += dt a(x, v); x += dt v (1 evaluation).
+    SymplecticEuler,
+    /// Velocity Verlet with a half-step velocity for damping (1 evaluation).
+    Verlet,
+}
+
+impl Integrator {
+    pub const ALL: [Integrator; 3] = [Self::Rk4, Self::SymplecticEuler, Self::Verlet];
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rk4 => "rk4",
+            Self::SymplecticEuler => "symplectic-euler",
+            Self::Verlet => "verlet",
+        }
+    }
+    /// Force evaluations per step.
+    pub fn stages(self) -> u32 {
+        match self {
+            Self::Rk4 => 4,
+            Self::SymplecticEuler | Self::Verlet => 1,
+        }
+    }
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|i| i.name() == s)
+            .ok_or_else(|| format!("unknown integrator `{s}`: use rk4, symplectic-euler or verlet"))
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverParams {
+    /// Integrator (default: rk4).
+    pub integrator: Integrator,
+    /// Time step in s (default: 5e-6).
+    pub dt_s: f64,
+    /// Steps per frame (default: 400).
+    pub substeps: i64,
+    /// Frames a run makes unless told otherwise (default: 800).
+    pub frames: i64,
+    /// Gravity in m/s^2 (default: [0, -9.80665, 0]).
+    pub gravity_m_s2: [f64; 3],
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        Self {
+            integrator: Integrator::Rk4,
+            dt_s: 5e-6,
+            substeps: 400,
+            frames: 800,
+            gravity_m_s2: [0.0, -9.80665, 0.0],
+        }
+    }
+}
+
+/// Collision response (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum Response {
+    /// Method 1: reflect an approaching velocity on the sphere normal; position kept.
+    Reflect,
+    /// Method 2: move the point to where its step's ray meets the sphere, then reflect.
+    #[default]
+    RaySphere,
+}
+
+impl Response {
+    pub const ALL: [Response; 2] = [Self::Reflect, Self::RaySphere];
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Reflect => "reflect",
+            Self::RaySphere => "ray-sphere",
+        }
+    }
+}
+
+impl std::str::FromStr for Response {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| format!("unknown response `{s}`: use reflect or ray-sphere"))
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollisionParams {
+    /// Response method (default: ray-sphere).
+    pub response: Response,
+    /// Grow the collision radius by the offset of eq. (13) (default: true).
+    pub radius_offset: bool,
+}
+
+impl Default for CollisionParams {
+    fn default() -> Self {
+        Self {
+            response: Response::RaySphere,
+            radius_offset: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereParams {
+    /// Centre at frame 0 in m (default: [0, 0.5, 0]).
+    #[serde(default = "default_center")]
+    pub center_m: [f64; 3],
+    /// True radius in m (default: 0.3).
+    #[serde(default = "default_radius")]
+    pub radius_m: f64,
+    /// How the centre moves (default: static).
+    #[serde(default)]
+    pub motion: Motion,
+}
+
+fn default_center() -> [f64; 3] {
+    [0.0, 0.5, 0.0]
+}
+fn default_radius() -> f64 {
+    0.3
+}
+
+/// How a sphere's centre moves from frame to frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Motion {
+    #[default]
+    Static,
+    /// The paper's back-and-forth: each frame `centre = lerp(centre, target, factor)`;
+    /// once within `switch_within_m` of the target, the target swaps to the other end.
+    Lerp {
+        /// The far end in m; the near end is `center_m` (default: [0, 0.5, -0.5]).
+        #[serde(default = "default_target")]
+        target_m: [f64; 3],
+        /// Lerp factor per frame (default: 0.003).
+        #[serde(default = "default_factor")]
+        factor: f64,
+        /// Distance at which the target swaps ends, in m (default: 0.01).
+        #[serde(default = "default_switch")]
+        switch_within_m: f64,
+    },
+}
+
+fn default_target() -> [f64; 3] {
+    [0.0, 0.5, -0.5]
+}
+fn default_factor() -> f64 {
+    0.003
+}
+fn default_switch() -> f64 {
+    0.01
+}
+
+impl Scene {
+    /// Loads a preset by name or a scene file by path, then validates it.
+    pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
+        let path = Path::new(name_or_path);
+        if path.exists() {
+            return Self::from_file(path);
+        }
+        if let Some((name, text)) = PRESETS.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::parse(text, &format!("preset {name}"), name);
+        }
+        Err(SceneError::NotFound {
+            what: name_or_path.to_string(),
+            presets: PRESETS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+        })
+    }
+
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            path: PathBuf::from(path),
+            message: e.to_string(),
+        })?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+        Self::parse(&text, &path.display().to_string(), stem)
+    }
+
+    /// Parses and validates scene text; `origin` names the source in errors.
+    pub fn parse(text: &str, origin: &str, default_name: &str) -> Result<Scene, SceneError> {
+        let mut scene: Scene = toml::from_str(text).map_err(|e| SceneError::Syntax {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        if scene.name.is_empty() {
+            scene.name = default_name.to_string();
+        }
+        scene.validate().map_err(|invalid| SceneError::Invalid {
+            origin: origin.to_string(),
+            key: invalid.key,
+            problem: invalid.problem,
+            fix: invalid.fix,
+        })?;
+        Ok(scene)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a validated scene always serializes")
+    }
+
+    pub fn nx(&self) -> usize {
+        self.cloth.nx as usize
+    }
+    pub fn ny(&self) -> usize {
+        self.cloth.ny as usize
+    }
+    pub fn points(&self) -> usize {
+        self.nx() * self.ny()
+    }
+    pub fn substeps(&self) -> u32 {
+        self.solver.substeps as u32
+    }
+
+    /// Pinned points as resolved grid coordinates `(i, j)`.
+    pub fn resolved_pins(&self) -> Vec<(usize, usize)> {
+        let mut pins: Vec<(usize, usize)> = self
+            .cloth
+            .pins
+            .iter()
+            .map(|&[i, j]| {
+                (
+                    resolve_index(i, self.cloth.nx).unwrap_or(0),
+                    resolve_index(j, self.cloth.ny).unwrap_or(0),
+                )
+            })
+            .collect();
+        pins.sort_unstable();
+        pins.dedup();
+        pins
+    }
+
+    /// Checks every value a solver relies on; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let c = &self.cloth;
+        check(c.nx >= 2, "cloth.nx", c.nx, "must be at least 2", "set cloth.nx to the number of points along the first axis (2 or more)")?;
+        check(c.ny >= 2, "cloth.ny", c.ny, "must be at least 2", "set cloth.ny to the number of points along the second axis (2 or more)")?;
+        check(c.nx * c.ny <= 16_777_216, "cloth.nx * cloth.ny", c.nx * c.ny, "is more than 4096 x 4096 points", "use a smaller grid")?;
+        positive("cloth.width_m", c.width_m, "give the cloth's extent in metres, e.g. 1.0")?;
+        positive("cloth.height_m", c.height_m, "give the cloth's extent in metres, e.g. 1.0")?;
+        positive("cloth.mass_kg", c.mass_kg, "give the cloth's total mass in kg, e.g. 512.0")?;
+        finite3("cloth.origin_m", c.origin_m)?;
+        for (n, &[i, j]) in c.pins.iter().enumerate() {
+            let key = format!("cloth.pins[{n}]");
+            check(
+                resolve_index(i, c.nx).is_some() && resolve_index(j, c.ny).is_some(),
+                &key,
+                format!("[{i}, {j}]"),
+                &format!("is outside the {} x {} grid", c.nx, c.ny),
+                &format!("use i in 0..{} and j in 0..{} (or -1 for the last)", c.nx, c.ny),
+            )?;
+        }
+        for (name, f) in [
+            ("structural", &self.springs.structural),
+            ("shear", &self.springs.shear),
+            ("bend", &self.springs.bend),
+        ] {
+            if f.enabled {
+                positive(&format!("springs.{name}.k_n_per_m"), f.k_n_per_m, "give a stiffness in N/m, e.g. 35000.0")?;
+                non_negative(&format!("springs.{name}.c_ns_per_m"), f.c_ns_per_m, "give a damping in N s/m (0 for none), e.g. 100.0")?;
+            }
+        }
+        check(
+            self.springs.structural.enabled || self.springs.shear.enabled || self.springs.bend.enabled,
+            "springs",
+            "all disabled",
+            "leaves the cloth without springs",
+            "enable at least springs.structural",
+        )?;
+        let s = &self.solver;
+        positive("solver.dt_s", s.dt_s, "give the time step in seconds, e.g. 5e-6")?;
+        check(s.dt_s <= 0.1, "solver.dt_s", s.dt_s, "is more than 0.1 s", "use a time step well below the stable estimate `tela info` prints")?;
+        check(s.substeps >= 1, "solver.substeps", s.substeps, "must be at least 1", "set the steps per frame, e.g. 400")?;
+        check(s.frames >= 1, "solver.frames", s.frames, "must be at least 1", "set the default frame count, e.g. 800")?;
+        finite3("solver.gravity_m_s2", s.gravity_m_s2)?;
+        if let Some(sp) = &self.sphere {
+            finite3("sphere.center_m", sp.center_m)?;
+            positive("sphere.radius_m", sp.radius_m, "give the sphere's radius in metres, e.g. 0.3")?;
+            if let Motion::Lerp { target_m, factor, switch_within_m } = &sp.motion {
+                finite3("sphere.motion.target_m", *target_m)?;
+                check(
+                    factor.is_finite() && *factor > 0.0 && *factor <= 1.0,
+                    "sphere.motion.factor",
+                    factor,
+                    "must lie in (0, 1]",
+                    "give the per-frame lerp factor, e.g. 0.003",
+                )?;
+                positive("sphere.motion.switch_within_m", *switch_within_m, "give the switch distance in metres, e.g. 0.01")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A validation failure: which key, what is wrong, what would fix it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    pub key: String,
+    pub problem: String,
+    pub fix: String,
+}
+
+fn check(ok: bool, key: &str, value: impl std::fmt::Display, problem: &str, fix: &str) -> Result<(), Invalid> {
+    if ok {
+        Ok(())
+    } else {
+        Err(Invalid {
+            key: key.to_string(),
+            problem: format!("{value} {problem}"),
+            fix: fix.to_string(),
+        })
+    }
+}
+
+fn positive(key: &str, v: f64, fix: &str) -> Result<(), Invalid> {
+    check(v.is_finite() && v > 0.0, key, v, "must be a finite number > 0", fix)
+}
+
+fn non_negative(key: &str, v: f64, fix: &str) -> Result<(), Invalid> {
+    check(v.is_finite() && v >= 0.0, key, v, "must be a finite number >= 0", fix)
+}
+
+fn finite3(key: &str, v: [f64; 3]) -> Result<(), Invalid> {
+    check(
+        v.iter().all(|x| x.is_finite()),
+        key,
+        format!("{v:?}"),
+        "must be three finite numbers",
+        "give [x, y, z] in metres",
+    )
+}
+
+/// Python-style index: negative counts from the end.
+fn resolve_index(i: i64, n: i64) -> Option<usize> {
+    let r = if i < 0 { n + i } else { i };
+    (0..n).contains(&r).then_some(r as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_parse_and_match_spec() {
+        let s = Scene::load("paper-static").unwrap();
+        assert_eq!((s.nx(), s.ny()), (32, 32));
+        assert_eq!(s.resolved_pins(), vec![(0, 0), (31, 0)]);
+        assert_eq!(s.solver.dt_s, 5e-6);
+        assert_eq!(s.solver.substeps, 400);
+        assert!(!s.springs.bend.enabled);
+        let m = Scene::load("paper-moving").unwrap();
+        assert!(matches!(m.sphere.unwrap().motion, Motion::Lerp { .. }));
+    }
+
+    #[test]
+    fn unknown_key_is_an_error() {
+        let e = Scene::parse("[cloth]\nnx = 4\nwidht_m = 1.0\n", "t.toml", "t").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("t.toml") && msg.contains("widht_m"), "{msg}");
+    }
+
+    #[test]
+    fn bad_values_name_key_and_fix() {
+        for (text, key) in [
+            ("[cloth]\nnx = 0\n", "cloth.nx"),
+            ("[cloth]\nmass_kg = -1.0\n", "cloth.mass_kg"),
+            ("[cloth]\npins = [[40, 0]]\n", "cloth.pins[0]"),
+            ("[sphere]\nradius_m = 0.0\n", "sphere.radius_m"),
+            ("[solver]\ndt_s = nan\n", "solver.dt_s"),
+        ] {
+            let e = Scene::parse(text, "bad.toml", "bad").unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.contains(key) && msg.contains("bad.toml") && msg.contains("fix"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let s = Scene::load("paper-moving").unwrap();
+        let back = Scene::parse(&s.to_toml(), "round-trip", "x").unwrap();
+        assert_eq!(s, back);
+    }
+}
