@@ -1,1 +1,56 @@
-fn main(){}
+//! `tela`: run the paper's cloth scenes, inspect them, measure them.
+
+mod bench;
+mod cli;
+mod info;
+mod run;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+use cli::{Cli, Command};
+
+/// What went wrong, and which exit code says so.
+pub enum Failure {
+    /// Bad input: a scene, flag or value the user can fix (exit 2).
+    Input(String),
+    /// The run itself failed (exit 1).
+    Run(String),
+}
+
+impl From<tela::SceneError> for Failure {
+    fn from(e: tela::SceneError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+
+impl From<tela::SolverError> for Failure {
+    fn from(e: tela::SolverError) -> Self {
+        Failure::Run(e.to_string())
+    }
+}
+
+/// I/O failures name the file they were about.
+pub fn io_failure(path: &std::path::Path, e: std::io::Error) -> Failure {
+    Failure::Run(format!("cannot write `{}`: {e}\n  fix: check that the directory exists and is writable", path.display()))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(a) => info::info(a),
+        Command::Run(a) => run::run(a),
+        Command::Bench(a) => bench::bench(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}

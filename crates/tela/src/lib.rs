@@ -7,6 +7,7 @@
 pub mod collide;
 pub mod cpu;
 pub mod error;
+pub mod export;
 pub mod fabric;
 pub mod metrics;
 pub mod real;

@@ -15,7 +15,7 @@ mod forces;
 mod soa;
 
 use chunks::{for_chunks, view, Split};
-use forces::{accumulate_spring_forces, FamilyT, Grid, StageInput, PAD};
+use forces::{accumulate_spring_forces, pad, FamilyT, Grid, StageInput};
 use soa::{Compensated, Soa};
 
 use crate::collide::{radius_offset, respond, SphereTrack};
@@ -121,7 +121,7 @@ impl<T: Real> CpuSolver<T> {
             sum_x: Soa::zeros(n),
             sum_v: Soa::zeros(n),
             accel: Soa::zeros(n),
-            family_force: fabric.families.iter().map(|_| Soa::zeros(n + 2 * PAD)).collect(),
+            family_force: fabric.families.iter().map(|_| Soa::zeros(n + pad(nx))).collect(),
             verlet_accel_valid: false,
             sphere_start: sphere.clone(),
             sphere,
@@ -136,12 +136,13 @@ impl<T: Real> CpuSolver<T> {
         s
     }
 
-    /// Acceleration at (`pos.hi`, `stage_lo`, `stage_v`) into `accel`.
-    fn evaluate(&mut self) {
-        let input = StageInput { hi: self.pos.hi.refs(), lo: self.stage_lo.refs(), v: self.stage_v.refs() };
+    /// Acceleration at (`pos.hi`, `stage_lo`, `stage_v`) into `accel`;
+    /// `fresh_hi` when `pos.hi` changed since the last call.
+    fn evaluate(&mut self, fresh_hi: bool) {
+        let input = StageInput { hi: self.pos.hi.refs(), lo: self.stage_lo.refs(), v: self.stage_v.refs(), fresh_hi };
         accumulate_spring_forces(
             &self.grid,
-            &self.families,
+            &mut self.families,
             &mut self.family_force,
             input,
             &self.inv_mass,
@@ -151,8 +152,8 @@ impl<T: Real> CpuSolver<T> {
         );
     }
 
-    /// Runs `f(view, d, q)` for every point `q` of every chunk and component `d`.
-    fn per_point(&mut self, f: impl Fn(&mut UpdateView<'_, T>, &[&[T]; 3], usize, usize) + Sync) {
+    /// Runs `f` on each chunk of the per-point state with the matching slice of `accel`.
+    fn per_point(&mut self, f: impl Fn(UpdateView<'_, T>, [&[T]; 3]) + Sync) {
         let (nx, grain, parallel) = (self.grid.nx, self.grid.grain_rows * self.grid.nx, self.grid.parallel);
         let view = UpdateView {
             start: 0,
@@ -166,14 +167,9 @@ impl<T: Real> CpuSolver<T> {
             stage_v: self.stage_v.muts(),
         };
         let accel = self.accel.refs();
-        for_chunks(view, nx, grain, parallel, &|mut v: UpdateView<'_, T>| {
+        for_chunks(view, nx, grain, parallel, &|v: UpdateView<'_, T>| {
             let (p0, len) = (v.start, v.len());
-            let a: [&[T]; 3] = accel.map(|c| &c[p0..p0 + len]);
-            for d in 0..3 {
-                for q in 0..len {
-                    f(&mut v, &a, d, q);
-                }
-            }
+            f(v, accel.map(|c| &c[p0..p0 + len]));
         });
     }
 
@@ -193,28 +189,14 @@ impl<T: Real> CpuSolver<T> {
         let next_h = [half, half, dt, T::zero()];
         self.load_state_stage();
         for stage in 0..4 {
-            self.evaluate();
+            self.evaluate(stage == 0);
             let (w, h, last) = (weights[stage], next_h[stage], stage == 3);
             let sixth = dt / T::of(6.0);
-            self.per_point(|v, a, d, q| {
-                let kx = v.stage_v[d][q];
-                let ka = a[d][q];
-                let sx = v.sum_x[d][q] + w * kx;
-                let sv = v.sum_v[d][q] + w * ka;
+            self.per_point(|v, a| {
                 if last {
-                    let (ph, pl) = two_sum(v.pos_hi[d][q], v.pos_lo[d][q] + sixth * sx);
-                    v.pos_hi[d][q] = ph;
-                    v.pos_lo[d][q] = pl;
-                    let (vh, vl) = two_sum(v.vel_hi[d][q], v.vel_lo[d][q] + sixth * sv);
-                    v.vel_hi[d][q] = vh;
-                    v.vel_lo[d][q] = vl;
-                    v.sum_x[d][q] = T::zero();
-                    v.sum_v[d][q] = T::zero();
+                    rk4_finish(v, a, w, sixth)
                 } else {
-                    v.sum_x[d][q] = sx;
-                    v.sum_v[d][q] = sv;
-                    v.stage_lo[d][q] = v.pos_lo[d][q] + h * kx;
-                    v.stage_v[d][q] = v.vel_hi[d][q] + (v.vel_lo[d][q] + h * ka);
+                    rk4_next_stage(v, a, w, h)
                 }
             });
         }
@@ -223,15 +205,8 @@ impl<T: Real> CpuSolver<T> {
     fn symplectic_euler_step(&mut self) {
         let dt = self.dt;
         self.load_state_stage();
-        self.evaluate();
-        self.per_point(|v, a, d, q| {
-            let (vh, vl) = two_sum(v.vel_hi[d][q], v.vel_lo[d][q] + dt * a[d][q]);
-            v.vel_hi[d][q] = vh;
-            v.vel_lo[d][q] = vl;
-            let (ph, pl) = two_sum(v.pos_hi[d][q], v.pos_lo[d][q] + dt * (vh + vl));
-            v.pos_hi[d][q] = ph;
-            v.pos_lo[d][q] = pl;
-        });
+        self.evaluate(true);
+        self.per_point(|v, a| kick_drift(v, a, dt, dt, false));
     }
 
     fn verlet_step(&mut self) {
@@ -239,32 +214,18 @@ impl<T: Real> CpuSolver<T> {
         let half = dt * T::of(0.5);
         if !self.verlet_accel_valid {
             self.load_state_stage();
-            self.evaluate();
+            self.evaluate(true);
         }
         // Half kick and drift; the stage input becomes (x1, v_half).
-        self.per_point(|v, a, d, q| {
-            let (vh, vl) = two_sum(v.vel_hi[d][q], v.vel_lo[d][q] + half * a[d][q]);
-            v.vel_hi[d][q] = vh;
-            v.vel_lo[d][q] = vl;
-            let (ph, pl) = two_sum(v.pos_hi[d][q], v.pos_lo[d][q] + dt * (vh + vl));
-            v.pos_hi[d][q] = ph;
-            v.pos_lo[d][q] = pl;
-            v.stage_lo[d][q] = pl;
-            v.stage_v[d][q] = vh + vl;
-        });
-        self.evaluate();
-        self.per_point(|v, a, d, q| {
-            let (vh, vl) = two_sum(v.vel_hi[d][q], v.vel_lo[d][q] + half * a[d][q]);
-            v.vel_hi[d][q] = vh;
-            v.vel_lo[d][q] = vl;
-        });
+        self.per_point(|v, a| kick_drift(v, a, half, dt, true));
+        self.evaluate(true);
+        self.per_point(|v, a| kick(v, a, half));
         self.verlet_accel_valid = true;
     }
 
     /// Applies the response to every free point inside `R` of the sphere at `center`.
     fn collide_sphere(&mut self, center: [f64; 3], big_r: f64) {
-        let c = V3::<T>::of(center);
-        let big_r = T::of(big_r);
+        let (c, big_r) = (center, big_r);
         let response = self.response;
         let (prev_hi, prev_lo, free) = (self.prev.hi.refs(), self.prev.lo.refs(), &self.free[..]);
         let view = CollideView {
@@ -275,39 +236,8 @@ impl<T: Real> CpuSolver<T> {
             vel_lo: self.vel.lo.muts(),
         };
         let (nx, grain, parallel) = (self.grid.nx, self.grid.grain_rows * self.grid.nx, self.grid.parallel);
-        for_chunks(view, nx, grain, parallel, &|v: CollideView<'_, T>| {
-            let (p0, len) = (v.start, v.len());
-            let CollideView { pos_hi, pos_lo, vel_hi, vel_lo, .. } = v;
-            for q in 0..len {
-                let g = p0 + q;
-                let rel = |hi: [&[T]; 3], lo: [&[T]; 3], i: usize| {
-                    V3::new((hi[0][i] - c.x) + lo[0][i], (hi[1][i] - c.y) + lo[1][i], (hi[2][i] - c.z) + lo[2][i])
-                };
-                let p = V3::new(
-                    (pos_hi[0][q] - c.x) + pos_lo[0][q],
-                    (pos_hi[1][q] - c.y) + pos_lo[1][q],
-                    (pos_hi[2][q] - c.z) + pos_lo[2][q],
-                );
-                if !(p.dot(p) < big_r * big_r) || free[g] == T::zero() {
-                    continue;
-                }
-                let vel = V3::new(vel_hi[0][q] + vel_lo[0][q], vel_hi[1][q] + vel_lo[1][q], vel_hi[2][q] + vel_lo[2][q]);
-                let p_start = rel(prev_hi, prev_lo, g);
-                if let Some(contact) = respond(response, p_start, p, vel, big_r) {
-                    if let Some(m) = contact.moved_to {
-                        for (d, (cd, md)) in [(c.x, m.x), (c.y, m.y), (c.z, m.z)].into_iter().enumerate() {
-                            let (h, l) = two_sum(cd, md);
-                            pos_hi[d][q] = h;
-                            pos_lo[d][q] = l;
-                        }
-                    }
-                    for (d, vd) in [contact.velocity.x, contact.velocity.y, contact.velocity.z].into_iter().enumerate() {
-                        vel_hi[d][q] = vd;
-                        vel_lo[d][q] = T::zero();
-                    }
-                }
-            }
-        });
+        let prev = [prev_hi, prev_lo];
+        for_chunks(view, nx, grain, parallel, &|v: CollideView<'_, T>| collide_chunk(v, prev, free, c, big_r, response));
     }
 
     fn step(&mut self, center: Option<([f64; 3], f64)>) {
@@ -324,6 +254,142 @@ impl<T: Real> CpuSolver<T> {
             self.collide_sphere(c, big_r);
         }
         self.steps += 1;
+    }
+}
+
+/// RK4 stages 1-3: add `w k` to the sums and form the next stage's input
+/// `(lo + h k_x, v + h k_v)`, the offset kept in the low part.
+#[inline(never)]
+fn rk4_next_stage<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, h: T) {
+    let n = a[0].len();
+    for d in 0..3 {
+        let (ka, pl, vh, vl) = (&a[d][..n], &v.pos_lo[d][..n], &v.vel_hi[d][..n], &v.vel_lo[d][..n]);
+        let (sx, sv, sl, kx) = (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n], &mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
+        for q in 0..n {
+            sx[q] = sx[q] + w * kx[q];
+            sv[q] = sv[q] + w * ka[q];
+            sl[q] = pl[q] + h * kx[q];
+            kx[q] = vh[q] + (vl[q] + h * ka[q]);
+        }
+    }
+}
+
+/// RK4 stage 4: `x += dt/6 (k1 + 2 k2 + 2 k3 + k4)` and the same for `v`, by two-sum.
+#[inline(never)]
+fn rk4_finish<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, sixth: T) {
+    let n = a[0].len();
+    for d in 0..3 {
+        let (ka, kx) = (&a[d][..n], &v.stage_v[d][..n]);
+        let (ph, pl, vh, vl) = (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
+        let (sx, sv) = (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n]);
+        for q in 0..n {
+            let (h, l) = two_sum(ph[q], pl[q] + sixth * (sx[q] + w * kx[q]));
+            ph[q] = h;
+            pl[q] = l;
+            let (h, l) = two_sum(vh[q], vl[q] + sixth * (sv[q] + w * ka[q]));
+            vh[q] = h;
+            vl[q] = l;
+            sx[q] = T::zero();
+            sv[q] = T::zero();
+        }
+    }
+}
+
+/// `v += kick a; x += drift v`, by two-sum; with `stage`, the new state becomes
+/// the next force evaluation's input.
+#[inline(never)]
+fn kick_drift<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T, drift: T, stage: bool) {
+    let n = a[0].len();
+    for d in 0..3 {
+        let ka = &a[d][..n];
+        let (ph, pl, vh, vl) = (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
+        let (sl, sv) = (&mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
+        for q in 0..n {
+            let (h, l) = two_sum(vh[q], vl[q] + kick * ka[q]);
+            vh[q] = h;
+            vl[q] = l;
+            let (h2, l2) = two_sum(ph[q], pl[q] + drift * (h + l));
+            ph[q] = h2;
+            pl[q] = l2;
+            if stage {
+                sl[q] = l2;
+                sv[q] = h + l;
+            }
+        }
+    }
+}
+
+/// `v += kick a`, by two-sum.
+#[inline(never)]
+fn kick<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T) {
+    let n = a[0].len();
+    for d in 0..3 {
+        let ka = &a[d][..n];
+        let (vh, vl) = (&mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
+        for q in 0..n {
+            let (h, l) = two_sum(vh[q], vl[q] + kick * ka[q]);
+            vh[q] = h;
+            vl[q] = l;
+        }
+    }
+}
+
+/// Points per block of the collision pre-test.
+const BLOCK: usize = 16;
+
+/// `collide_sphere` for one chunk: a branch-free pre-test per block of points
+/// in `T` (with a margin), then detection and response in f64 for the few
+/// points near the surface. The contact decides, point by point, whether a
+/// trajectory is bent: doing it in f64 keeps an f32 run's contacts those of
+/// the f64 reference, where f32 rounding (1.5e-8 m at r = 0.3) would flip them.
+#[inline(never)]
+fn collide_chunk<T: Real>(v: CollideView<'_, T>, prev: [[&[T]; 3]; 2], free: &[T], c: [f64; 3], big_r: f64, response: Response) {
+    let (p0, len) = (v.start, v.len());
+    let CollideView { pos_hi, pos_lo, vel_hi, vel_lo, .. } = v;
+    let ct = c.map(T::of);
+    let margin = T::of(big_r * big_r * (1.0 + 1e-5));
+    let rel64 = |hi: [&[T]; 3], lo: [&[T]; 3], i: usize| {
+        V3::new((hi[0][i].f64() - c[0]) + lo[0][i].f64(), (hi[1][i].f64() - c[1]) + lo[1][i].f64(), (hi[2][i].f64() - c[2]) + lo[2][i].f64())
+    };
+    let split = |x: f64| {
+        let h = T::of(x);
+        (h, T::of(x - h.f64()))
+    };
+    for b0 in (0..len).step_by(BLOCK) {
+        let b1 = (b0 + BLOCK).min(len);
+        let (hx, hy, hz) = (&pos_hi[0][b0..b1], &pos_hi[1][b0..b1], &pos_hi[2][b0..b1]);
+        let (lx, ly, lz) = (&pos_lo[0][b0..b1], &pos_lo[1][b0..b1], &pos_lo[2][b0..b1]);
+        let mut near = 0u32;
+        for q in 0..b1 - b0 {
+            let (x, y, z) = ((hx[q] - ct[0]) + lx[q], (hy[q] - ct[1]) + ly[q], (hz[q] - ct[2]) + lz[q]);
+            near += u32::from(x * x + y * y + z * z < margin);
+        }
+        if near == 0 {
+            continue;
+        }
+        for q in b0..b1 {
+            let g = p0 + q;
+            if free[g] == T::zero() {
+                continue;
+            }
+            let p = rel64([&*pos_hi[0], &*pos_hi[1], &*pos_hi[2]], [&*pos_lo[0], &*pos_lo[1], &*pos_lo[2]], q);
+            let vel = V3::new(
+                vel_hi[0][q].f64() + vel_lo[0][q].f64(),
+                vel_hi[1][q].f64() + vel_lo[1][q].f64(),
+                vel_hi[2][q].f64() + vel_lo[2][q].f64(),
+            );
+            let Some(contact) = respond(response, rel64(prev[0], prev[1], g), p, vel, big_r) else {
+                continue;
+            };
+            if let Some(m) = contact.moved_to {
+                for (d, md) in [m.x, m.y, m.z].into_iter().enumerate() {
+                    (pos_hi[d][q], pos_lo[d][q]) = split(c[d] + md);
+                }
+            }
+            for (d, vd) in [contact.velocity.x, contact.velocity.y, contact.velocity.z].into_iter().enumerate() {
+                (vel_hi[d][q], vel_lo[d][q]) = split(vd);
+            }
+        }
     }
 }
 

@@ -1,0 +1,144 @@
+//! `tela bench`: paper-static at several resolutions (same size, total mass,
+//! k, c, dt, integrator, response), timed after a warm-up. Each run is one frame
+//! of as many steps as fill `--seconds`; the median of `--runs` is reported
+//! with the spread (min and max).
+
+use serde::Serialize;
+use std::time::Instant;
+
+use tela::stability::estimate;
+use tela::{cpu_solver, Fabric, Scene, Solver};
+
+use crate::cli::BenchArgs;
+use crate::{io_failure, Failure};
+
+#[derive(Serialize)]
+pub struct BenchResult {
+    pub nx: usize,
+    pub ny: usize,
+    pub backend: String,
+    pub threads: usize,
+    pub precision: String,
+    pub integrator: String,
+    pub response: String,
+    pub dt_s: f64,
+    /// Why dt differs from the scene's, if it does.
+    pub dt_note: Option<String>,
+    pub steps_per_run: u64,
+    pub runs: usize,
+    pub steps_per_s: f64,
+    pub steps_per_s_min: f64,
+    pub steps_per_s_max: f64,
+    pub particle_steps_per_s: f64,
+    pub spring_evals_per_s: f64,
+}
+
+/// paper-static at `n x n`, at a stable dt: returns the scene and a note if dt changed.
+pub fn bench_scene(n: usize, args: &BenchArgs) -> Result<(Scene, Option<String>), Failure> {
+    let mut scene = Scene::load("paper-static")?;
+    scene.cloth.nx = n as i64;
+    scene.cloth.ny = n as i64;
+    scene.collision.response = args.method;
+    scene.solver.integrator = args.integrator;
+    let scene = Scene::parse(&scene.to_toml(), &format!("paper-static at {n} x {n}"), "paper-static")?;
+    let est = estimate(&scene, args.integrator);
+    if scene.solver.dt_s <= est.dt_max_s {
+        return Ok((scene, None));
+    }
+    // 80 % of the estimate, rounded down to two significant digits.
+    let target = 0.8 * est.dt_max_s;
+    let scale = 10f64.powf(target.log10().floor() - 1.0);
+    let dt = (target / scale).floor() * scale;
+    let note = format!("dt {:e} s is above the stable estimate {:.3e} s at {n} x {n}; using dt = {dt:.2e} s", scene.solver.dt_s, est.dt_max_s);
+    let mut s = scene;
+    s.solver.dt_s = dt;
+    Ok((s, Some(note)))
+}
+
+pub fn bench(args: BenchArgs) -> Result<(), Failure> {
+    if args.runs == 0 || !(args.seconds > 0.0) {
+        return Err(Failure::Input("--runs and --seconds must be positive, e.g. --runs 7 --seconds 0.3".into()));
+    }
+    if let Some(&n) = args.sizes.iter().find(|&&n| n < 2) {
+        return Err(Failure::Input(format!("--sizes: {n} is too small; give resolutions of 2 or more, e.g. --sizes 32,64,128")));
+    }
+    let mut results = Vec::new();
+    println!("{:>11} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}", "size", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s");
+    for &n in &args.sizes {
+        let (scene, note) = bench_scene(n, &args)?;
+        if let Some(note) = &note {
+            println!("  note: {note}");
+        }
+        let r = time_scene(&scene, &args, note, |s| cpu_solver(s, args.precision))?;
+        println!(
+            "{:>11} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",
+            format!("{n} x {n}"),
+            r.backend,
+            r.threads,
+            r.steps_per_s,
+            format!("({:.0}..{:.0})", r.steps_per_s_min, r.steps_per_s_max),
+            r.particle_steps_per_s,
+            r.spring_evals_per_s
+        );
+        results.push(r);
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "results": results })).expect("json");
+        std::fs::write(path, text).map_err(|e| io_failure(path, e))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// Times one scene on the solver `make` builds.
+pub fn time_scene<S: Solver + ?Sized>(
+    scene: &Scene,
+    args: &BenchArgs,
+    dt_note: Option<String>,
+    make: impl Fn(&Scene) -> Box<S>,
+) -> Result<BenchResult, Failure> {
+    // Size a run: time a short probe, then choose the steps that fill --seconds.
+    let mut probe_scene = scene.clone();
+    probe_scene.solver.substeps = 20;
+    let mut probe = make(&probe_scene);
+    probe.step_frame()?;
+    let t = Instant::now();
+    probe.step_frame()?;
+    let per_step = t.elapsed().as_secs_f64() / 20.0;
+    let steps = ((args.seconds / per_step) as i64).clamp(1, 1_000_000);
+    let mut timed = scene.clone();
+    timed.solver.substeps = steps;
+    let mut solver = make(&timed);
+    solver.step_frame()?; // warm-up
+    let mut rates = Vec::with_capacity(args.runs);
+    for _ in 0..args.runs {
+        let t = Instant::now();
+        solver.step_frame()?;
+        rates.push(steps as f64 / t.elapsed().as_secs_f64());
+    }
+    if !solver.metrics()?.finite {
+        return Err(Failure::Run(format!("benchmark state blew up at {} x {}", scene.nx(), scene.ny())));
+    }
+    rates.sort_by(f64::total_cmp);
+    let median = rates[rates.len() / 2];
+    let fabric = Fabric::from_scene(scene);
+    let info = solver.info();
+    Ok(BenchResult {
+        nx: scene.nx(),
+        ny: scene.ny(),
+        backend: info.backend,
+        threads: info.threads,
+        precision: info.precision.name().into(),
+        integrator: scene.solver.integrator.name().into(),
+        response: scene.collision.response.name().into(),
+        dt_s: scene.solver.dt_s,
+        dt_note,
+        steps_per_run: steps as u64,
+        runs: args.runs,
+        steps_per_s: median,
+        steps_per_s_min: rates[0],
+        steps_per_s_max: rates[rates.len() - 1],
+        particle_steps_per_s: median * fabric.points() as f64,
+        spring_evals_per_s: median * (fabric.total_springs() as u64 * scene.solver.integrator.stages() as u64) as f64,
+    })
+}

@@ -1,0 +1,124 @@
+//! Command-line arguments.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+use tela::{Integrator, Precision, Response, Scene};
+
+use crate::Failure;
+
+#[derive(Parser)]
+#[command(name = "tela", version, about = "Real-time mass-spring cloth with robust sphere collision")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Print a scene's size, spring counts, radius offset and stable time step as JSON.
+    Info(InfoArgs),
+    /// Simulate a scene, writing per-frame metrics, the final mesh and a run record.
+    Run(RunArgs),
+    /// Time the solver on paper-static at several resolutions.
+    Bench(BenchArgs),
+}
+
+/// A scene and the overrides every command accepts.
+#[derive(Args, Clone)]
+pub struct SceneArgs {
+    /// A preset name (paper-static, paper-moving, drape-bend) or a path to a scene .toml.
+    pub scene: String,
+    /// Collision response, overriding the scene's `collision.response`.
+    #[arg(long, value_name = "reflect|ray-sphere")]
+    pub method: Option<Response>,
+    /// Integrator, overriding the scene's `solver.integrator`.
+    #[arg(long, value_name = "rk4|symplectic-euler|verlet")]
+    pub integrator: Option<Integrator>,
+    /// Time step in s, overriding `solver.dt_s`.
+    #[arg(long, value_name = "SECONDS")]
+    pub dt: Option<f64>,
+    /// Steps per frame, overriding `solver.substeps`.
+    #[arg(long)]
+    pub substeps: Option<i64>,
+    /// Switch the radius offset off (`collision.radius_offset = false`).
+    #[arg(long)]
+    pub no_offset: bool,
+}
+
+impl SceneArgs {
+    /// Loads the scene and applies the overrides, validating the result.
+    pub fn load(&self) -> Result<Scene, Failure> {
+        let mut scene = Scene::load(&self.scene)?;
+        if let Some(m) = self.method {
+            scene.collision.response = m;
+        }
+        if let Some(i) = self.integrator {
+            scene.solver.integrator = i;
+        }
+        if let Some(dt) = self.dt {
+            scene.solver.dt_s = dt;
+        }
+        if let Some(s) = self.substeps {
+            scene.solver.substeps = s;
+        }
+        if self.no_offset {
+            scene.collision.radius_offset = false;
+        }
+        let text = scene.to_toml();
+        Ok(Scene::parse(&text, &format!("{} (with command-line overrides)", self.scene), &scene.name)?)
+    }
+}
+
+#[derive(Args)]
+pub struct InfoArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Frames to simulate (default: the scene's `solver.frames`).
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// Float type of the solver state.
+    #[arg(long, default_value = "f32", value_name = "f32|f64")]
+    pub precision: Precision,
+    /// Output directory for metrics.csv, final.obj and run.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write one OBJ per exported frame into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub export_obj: Option<PathBuf>,
+    /// With --export-obj: write every k-th frame.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub every: u64,
+    /// Run even if dt exceeds the stable estimate.
+    #[arg(long)]
+    pub force: bool,
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Grid resolutions n (an n x n paper-static cloth each).
+    #[arg(long, value_delimiter = ',', default_value = "32,64,128,256,512")]
+    pub sizes: Vec<usize>,
+    /// Collision response.
+    #[arg(long, default_value = "ray-sphere", value_name = "reflect|ray-sphere")]
+    pub method: Response,
+    #[arg(long, default_value = "rk4", value_name = "rk4|symplectic-euler|verlet")]
+    pub integrator: Integrator,
+    #[arg(long, default_value = "f32", value_name = "f32|f64")]
+    pub precision: Precision,
+    /// Timed runs per size (the median is reported).
+    #[arg(long, default_value_t = 7)]
+    pub runs: usize,
+    /// Wall time of each timed run in s.
+    #[arg(long, default_value_t = 0.3, value_name = "SECONDS")]
+    pub seconds: f64,
+    /// Write the figures as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
