@@ -83,9 +83,10 @@ impl Fabric {
     pub fn from_scene(scene: &Scene) -> Self {
         let (nx, ny) = (scene.nx(), scene.ny());
         let c = &scene.cloth;
-        let dx = c.width_m / (nx - 1) as f64;
-        let dy = c.height_m / (ny - 1) as f64;
-        let diag = dx.hypot(dy);
+        let spacing = |extent: f64, n: usize| if n > 1 { extent / (n - 1) as f64 } else { 0.0 };
+        let (dx, dy) = (spacing(c.width_m, nx), spacing(c.height_m, ny));
+        let scale = c.rest_length_scale;
+        let (lx, ly, diag) = (dx * scale, dy * scale, dx.hypot(dy) * scale);
         let s = &scene.springs;
         let mut families = Vec::new();
         let mut add = |kind, p: &SpringFamilyParams, dirs: &[(i32, u32, f64)]| {
@@ -95,9 +96,11 @@ impl Fabric {
                 }
             }
         };
-        add(SpringKind::Structural, &s.structural, &[(1, 0, dx), (0, 1, dy)]);
+        add(SpringKind::Structural, &s.structural, &[(1, 0, lx), (0, 1, ly)]);
         add(SpringKind::Shear, &s.shear, &[(1, 1, diag), (-1, 1, diag)]);
-        add(SpringKind::Bend, &s.bend, &[(2, 0, 2.0 * dx), (0, 2, 2.0 * dy)]);
+        add(SpringKind::Bend, &s.bend, &[(2, 0, 2.0 * lx), (0, 2, 2.0 * ly)]);
+        // A 1-wide grid has no families along its missing axis.
+        families.retain(|f| f.count(nx, ny) > 0);
 
         let n = nx * ny;
         let point_mass = c.mass_kg / n as f64;
@@ -135,8 +138,8 @@ impl Fabric {
         self.families.iter().map(|f| f.count(self.nx, self.ny)).sum()
     }
 
-    /// Structural rest length used for the radius offset: the longer spacing,
-    /// so that no cell's centre dips inside the true radius.
+    /// Length used for the radius offset: the longer grid spacing, so that no
+    /// cell's centre dips inside the true radius.
     pub fn structural_rest_m(&self) -> f64 {
         self.dx.max(self.dy)
     }

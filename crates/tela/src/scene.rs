@@ -6,12 +6,13 @@
 //! | key | unit | default | meaning |
 //! |---|---|---|---|
 //! | `name` | - | file stem | scene name, used in reports |
-//! | `cloth.nx`, `cloth.ny` | points | 32, 32 | grid resolution along the cloth's two axes (>= 2 each) |
+//! | `cloth.nx`, `cloth.ny` | points | 32, 32 | grid resolution along the cloth's two axes (at least 2 points in all) |
 //! | `cloth.width_m`, `cloth.height_m` | m | 1.0, 1.0 | cloth extent along its first and second axis |
 //! | `cloth.mass_kg` | kg | 512.0 | total mass, split evenly over the points |
 //! | `cloth.plane` | - | `"xz"` | `"xz"`: horizontal, i along +x, j along +z; `"xy"`: vertical, i along +x, j along -y |
 //! | `cloth.origin_m` | m | [-0.5, 1.0, -0.5] | position of grid point (0, 0) |
 //! | `cloth.pins` | grid index | [] | pinned points as `[i, j]`; negative counts from the end (`-1` = last) |
+//! | `cloth.rest_length_scale` | - | 1.0 | spring rest lengths as a multiple of the starting spacing (< 1: starts stretched) |
 //! | `springs.<type>.enabled` | - | structural, shear: true; bend: false | whether that spring type exists |
 //! | `springs.<type>.k_n_per_m` | N/m | 35000.0 | stiffness `k` |
 //! | `springs.<type>.c_ns_per_m` | N s/m | 100.0 | damping `c` along the spring axis |
@@ -93,6 +94,9 @@ pub struct ClothParams {
     pub origin_m: [f64; 3],
     /// Pinned grid points `[i, j]`; negative indices count from the end (default: none).
     pub pins: Vec<[i64; 2]>,
+    /// Spring rest lengths as a multiple of the starting spacing (default: 1.0;
+    /// below 1 the cloth starts stretched).
+    pub rest_length_scale: f64,
 }
 
 impl Default for ClothParams {
@@ -106,6 +110,7 @@ impl Default for ClothParams {
             plane: Plane::Xz,
             origin_m: [-0.5, 1.0, -0.5],
             pins: Vec::new(),
+            rest_length_scale: 1.0,
         }
     }
 }
@@ -177,7 +182,7 @@ pub enum Integrator {
     Rk4,
     /// Semi-implicit Euler: v += dt a(x, v); x += dt v (1 evaluation).
     SymplecticEuler,
-    /// Velocity Verlet with a half-step velocity for damping (1 evaluation).
+    /// Velocity Verlet; damping sees the predicted end-of-step velocity (1 evaluation).
     Verlet,
 }
 
@@ -418,12 +423,20 @@ impl Scene {
     /// Checks every value a solver relies on; the first problem found is returned.
     pub fn validate(&self) -> Result<(), Invalid> {
         let c = &self.cloth;
-        check(c.nx >= 2, "cloth.nx", c.nx, "must be at least 2", "set cloth.nx to the number of points along the first axis (2 or more)")?;
-        check(c.ny >= 2, "cloth.ny", c.ny, "must be at least 2", "set cloth.ny to the number of points along the second axis (2 or more)")?;
+        check(c.nx >= 1, "cloth.nx", c.nx, "must be at least 1", "set cloth.nx to the number of points along the first axis, e.g. 32")?;
+        check(c.ny >= 1, "cloth.ny", c.ny, "must be at least 1", "set cloth.ny to the number of points along the second axis, e.g. 32")?;
+        check(c.nx * c.ny >= 2, "cloth.nx * cloth.ny", c.nx * c.ny, "is fewer than 2 points", "give the cloth at least two points")?;
         check(c.nx * c.ny <= 16_777_216, "cloth.nx * cloth.ny", c.nx * c.ny, "is more than 4096 x 4096 points", "use a smaller grid")?;
         positive("cloth.width_m", c.width_m, "give the cloth's extent in metres, e.g. 1.0")?;
         positive("cloth.height_m", c.height_m, "give the cloth's extent in metres, e.g. 1.0")?;
         positive("cloth.mass_kg", c.mass_kg, "give the cloth's total mass in kg, e.g. 512.0")?;
+        check(
+            c.rest_length_scale.is_finite() && c.rest_length_scale > 0.0,
+            "cloth.rest_length_scale",
+            c.rest_length_scale,
+            "must be a finite number > 0",
+            "use 1.0 for a cloth that starts at rest, below 1 for one that starts stretched",
+        )?;
         finite3("cloth.origin_m", c.origin_m)?;
         for (n, &[i, j]) in c.pins.iter().enumerate() {
             let key = format!("cloth.pins[{n}]");

@@ -59,8 +59,12 @@ fn extreme_rates(scene: &Scene) -> (f64, f64) {
     let mut patch = scene.clone();
     let c = &mut patch.cloth;
     let (nx, ny) = (c.nx.min(PATCH), c.ny.min(PATCH));
-    c.width_m *= (nx - 1) as f64 / (c.nx - 1) as f64;
-    c.height_m *= (ny - 1) as f64 / (c.ny - 1) as f64;
+    if c.nx > 1 {
+        c.width_m *= (nx - 1) as f64 / (c.nx - 1) as f64;
+    }
+    if c.ny > 1 {
+        c.height_m *= (ny - 1) as f64 / (c.ny - 1) as f64;
+    }
     c.mass_kg *= (nx * ny) as f64 / (c.nx * c.ny) as f64;
     c.nx = nx;
     c.ny = ny;
@@ -141,7 +145,8 @@ fn scalar_step(integrator: Integrator, x: f64, v: f64, h: f64, kappa: f64, gamma
         Integrator::Verlet => {
             let vh = v + 0.5 * h * acc(x, v);
             let x1 = x + h * vh;
-            (x1, vh + 0.5 * h * acc(x1, vh))
+            let a0 = acc(x, v);
+            (x1, vh + 0.5 * h * acc(x1, vh + 0.5 * h * a0))
         }
     }
 }

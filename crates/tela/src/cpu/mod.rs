@@ -216,7 +216,8 @@ impl<T: Real> CpuSolver<T> {
             self.load_state_stage();
             self.evaluate(true);
         }
-        // Half kick and drift; the stage input becomes (x1, v_half).
+        // Half kick and drift; the stage input becomes (x1, v_half + dt/2 a): with
+        // a velocity-dependent force, evaluating at v_half alone is first order.
         self.per_point(|v, a| kick_drift(v, a, half, dt, true));
         self.evaluate(true);
         self.per_point(|v, a| kick(v, a, half));
@@ -295,8 +296,8 @@ fn rk4_finish<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, sixth: T) {
     }
 }
 
-/// `v += kick a; x += drift v`, by two-sum; with `stage`, the new state becomes
-/// the next force evaluation's input.
+/// `v += kick a; x += drift v`, by two-sum; with `stage`, the next force
+/// evaluation's input becomes `(x, v + kick a)`.
 #[inline(never)]
 fn kick_drift<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T, drift: T, stage: bool) {
     let n = a[0].len();
@@ -313,7 +314,8 @@ fn kick_drift<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T, drift: T, st
             pl[q] = l2;
             if stage {
                 sl[q] = l2;
-                sv[q] = h + l;
+                // Predicted end-of-step velocity, so damping stays second order.
+                sv[q] = (h + l) + kick * ka[q];
             }
         }
     }
