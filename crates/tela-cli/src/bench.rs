@@ -49,21 +49,29 @@ pub fn bench_scene(n: usize, args: &BenchArgs) -> Result<(Scene, Option<String>)
     let target = 0.8 * est.dt_max_s;
     let scale = 10f64.powf(target.log10().floor() - 1.0);
     let dt = (target / scale).floor() * scale;
-    let note = format!("dt {:e} s is above the stable estimate {:.3e} s at {n} x {n}; using dt = {dt:.2e} s", scene.solver.dt_s, est.dt_max_s);
+    let note = format!(
+        "dt {:e} s is above the stable estimate {:.3e} s at {n} x {n}; using dt = {dt:.2e} s",
+        scene.solver.dt_s, est.dt_max_s
+    );
     let mut s = scene;
     s.solver.dt_s = dt;
     Ok((s, Some(note)))
 }
 
 pub fn bench(args: BenchArgs) -> Result<(), Failure> {
-    if args.runs == 0 || !(args.seconds > 0.0) {
+    if args.runs == 0 || args.seconds.is_nan() || args.seconds <= 0.0 {
         return Err(Failure::Input("--runs and --seconds must be positive, e.g. --runs 7 --seconds 0.3".into()));
     }
     if let Some(&n) = args.sizes.iter().find(|&&n| n < 2) {
-        return Err(Failure::Input(format!("--sizes: {n} is too small; give resolutions of 2 or more, e.g. --sizes 32,64,128")));
+        return Err(Failure::Input(format!(
+            "--sizes: {n} is too small; give resolutions of 2 or more, e.g. --sizes 32,64,128"
+        )));
     }
     let mut results = Vec::new();
-    println!("{:>11} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}", "size", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s");
+    println!(
+        "{:>11} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}",
+        "size", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s"
+    );
     for &n in &args.sizes {
         let (scene, note) = bench_scene(n, &args)?;
         if let Some(note) = &note {

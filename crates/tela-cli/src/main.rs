@@ -32,7 +32,10 @@ impl From<tela::SolverError> for Failure {
 
 /// I/O failures name the file they were about.
 pub fn io_failure(path: &std::path::Path, e: std::io::Error) -> Failure {
-    Failure::Run(format!("cannot write `{}`: {e}\n  fix: check that the directory exists and is writable", path.display()))
+    Failure::Run(format!(
+        "cannot write `{}`: {e}\n  fix: check that the directory exists and is writable",
+        path.display()
+    ))
 }
 
 fn main() -> ExitCode {

@@ -64,7 +64,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let mut last: Option<FrameMetrics> = None;
     let mut worst = Worst::default();
     let outcome = run_frames(solver.as_mut(), frames, |s, m| {
-        writeln!(csv, "{}", m.csv_row()).map_err(|e| SolverError::Backend(format!("cannot write {}: {e}", csv_path.display())))?;
+        writeln!(csv, "{}", m.csv_row())
+            .map_err(|e| SolverError::Backend(format!("cannot write {}: {e}", csv_path.display())))?;
         if let Some(dir) = &args.export_obj {
             if m.frame % args.every == 0 {
                 export_frame(s, &dir.join(format!("frame_{:04}.obj", m.frame)))?;
@@ -97,7 +98,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         "summary": worst.json(last),
     });
     let json_path = args.out.join("run.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&record).expect("json")).map_err(|e| io_failure(&json_path, e))?;
+    std::fs::write(&json_path, serde_json::to_string_pretty(&record).expect("json"))
+        .map_err(|e| io_failure(&json_path, e))?;
     outcome?;
     eprintln!(
         "{}: {} frames in {:.2} s ({:.0} steps/s); max point depth {:.3e} m, max face depth {:.3e} m; wrote {}",

@@ -39,7 +39,7 @@ pub fn ray_sphere_entry<T: Real>(p0: V3<T>, d: V3<T>, big_r: T) -> Option<T> {
     let b = (d.dot(p0)) * T::of(2.0);
     let e = p0.dot(p0) - big_r * big_r;
     let disc = b * b - T::of(4.0) * a * e;
-    if !(a > T::zero()) || disc < T::zero() {
+    if a.is_nan() || a <= T::zero() || disc < T::zero() {
         return None;
     }
     let q = -(b + b.signum() * disc.sqrt()) * T::of(0.5);
@@ -71,13 +71,13 @@ pub struct Contact<T> {
 #[inline(always)]
 pub fn respond<T: Real>(response: Response, p0: V3<T>, p: V3<T>, v: V3<T>, big_r: T) -> Option<Contact<T>> {
     let dist2 = p.dot(p);
-    if !(dist2 < big_r * big_r) {
+    if dist2.is_nan() || dist2 >= big_r * big_r {
         return None;
     }
     match response {
         Response::Reflect => {
             let dist = dist2.sqrt();
-            if !(dist > T::zero()) {
+            if dist.is_nan() || dist <= T::zero() {
                 return Some(Contact { moved_to: None, velocity: v });
             }
             Some(Contact { moved_to: None, velocity: reflect_velocity(v, p * (T::one() / dist)) })
@@ -88,7 +88,8 @@ pub fn respond<T: Real>(response: Response, p0: V3<T>, p: V3<T>, v: V3<T>, big_r
                 None => {
                     let dist = dist2.sqrt();
                     // A point exactly at the centre has no radial direction: push it up.
-                    let n = if dist > T::zero() { p * (T::one() / dist) } else { V3::new(T::zero(), T::one(), T::zero()) };
+                    let n =
+                        if dist > T::zero() { p * (T::one() / dist) } else { V3::new(T::zero(), T::one(), T::zero()) };
                     n * big_r
                 }
             };
@@ -131,7 +132,9 @@ impl SphereTrack {
     pub fn frame_end(&self) -> [f64; 3] {
         match &self.motion {
             Motion::Static => self.center,
-            Motion::Lerp { factor, .. } => std::array::from_fn(|k| self.center[k] + (self.target[k] - self.center[k]) * factor),
+            Motion::Lerp { factor, .. } => {
+                std::array::from_fn(|k| self.center[k] + (self.target[k] - self.center[k]) * factor)
+            }
         }
     }
 

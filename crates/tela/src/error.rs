@@ -12,20 +12,9 @@ pub enum SceneError {
     #[error("scene `{origin}` is not valid TOML for a tela scene: {message}\n  fix: correct the key or value shown above (every key is documented in crates/tela/src/scene.rs)")]
     Syntax { origin: String, message: String },
     #[error("scene `{origin}`: key `{key}`: {problem}\n  fix: {fix}")]
-    Invalid {
-        origin: String,
-        key: String,
-        problem: String,
-        fix: String,
-    },
+    Invalid { origin: String, key: String, problem: String, fix: String },
     #[error("scene `{origin}`: solver.dt_s = {dt_s:e} s is above the largest stable time step for {integrator}, about {stable_dt_s:.3e} s ({reason})\n  fix: set solver.dt_s to at most {stable_dt_s:.2e} (or pass --force to run it anyway)")]
-    Unstable {
-        origin: String,
-        dt_s: f64,
-        stable_dt_s: f64,
-        integrator: String,
-        reason: String,
-    },
+    Unstable { origin: String, dt_s: f64, stable_dt_s: f64, integrator: String, reason: String },
 }
 
 /// A failure while stepping.

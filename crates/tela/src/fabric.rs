@@ -127,11 +127,7 @@ impl Fabric {
     }
 
     pub fn spring_count(&self, kind: SpringKind) -> usize {
-        self.families
-            .iter()
-            .filter(|f| f.kind == kind)
-            .map(|f| f.count(self.nx, self.ny))
-            .sum()
+        self.families.iter().filter(|f| f.kind == kind).map(|f| f.count(self.nx, self.ny)).sum()
     }
 
     pub fn total_springs(&self) -> usize {

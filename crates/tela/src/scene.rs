@@ -138,17 +138,10 @@ fn default_c() -> f64 {
 
 impl SpringFamilyParams {
     fn on() -> Self {
-        Self {
-            enabled: true,
-            k_n_per_m: default_k(),
-            c_ns_per_m: default_c(),
-        }
+        Self { enabled: true, k_n_per_m: default_k(), c_ns_per_m: default_c() }
     }
     fn off() -> Self {
-        Self {
-            enabled: false,
-            ..Self::on()
-        }
+        Self { enabled: false, ..Self::on() }
     }
 }
 
@@ -165,11 +158,7 @@ pub struct SpringParams {
 
 impl Default for SpringParams {
     fn default() -> Self {
-        Self {
-            structural: SpringFamilyParams::on(),
-            shear: SpringFamilyParams::on(),
-            bend: SpringFamilyParams::off(),
-        }
+        Self { structural: SpringFamilyParams::on(), shear: SpringFamilyParams::on(), bend: SpringFamilyParams::off() }
     }
 }
 
@@ -231,13 +220,7 @@ pub struct SolverParams {
 
 impl Default for SolverParams {
     fn default() -> Self {
-        Self {
-            integrator: Integrator::Rk4,
-            dt_s: 5e-6,
-            substeps: 400,
-            frames: 800,
-            gravity_m_s2: [0.0, -9.80665, 0.0],
-        }
+        Self { integrator: Integrator::Rk4, dt_s: 5e-6, substeps: 400, frames: 800, gravity_m_s2: [0.0, -9.80665, 0.0] }
     }
 }
 
@@ -283,10 +266,7 @@ pub struct CollisionParams {
 
 impl Default for CollisionParams {
     fn default() -> Self {
-        Self {
-            response: Response::RaySphere,
-            radius_offset: true,
-        }
+        Self { response: Response::RaySphere, radius_offset: true }
     }
 }
 
@@ -359,20 +339,16 @@ impl Scene {
     }
 
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            path: PathBuf::from(path),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::Io { path: PathBuf::from(path), message: e.to_string() })?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
         Self::parse(&text, &path.display().to_string(), stem)
     }
 
     /// Parses and validates scene text; `origin` names the source in errors.
     pub fn parse(text: &str, origin: &str, default_name: &str) -> Result<Scene, SceneError> {
-        let mut scene: Scene = toml::from_str(text).map_err(|e| SceneError::Syntax {
-            origin: origin.to_string(),
-            message: e.to_string(),
-        })?;
+        let mut scene: Scene = toml::from_str(text)
+            .map_err(|e| SceneError::Syntax { origin: origin.to_string(), message: e.to_string() })?;
         if scene.name.is_empty() {
             scene.name = default_name.to_string();
         }
@@ -408,12 +384,7 @@ impl Scene {
             .cloth
             .pins
             .iter()
-            .map(|&[i, j]| {
-                (
-                    resolve_index(i, self.cloth.nx).unwrap_or(0),
-                    resolve_index(j, self.cloth.ny).unwrap_or(0),
-                )
-            })
+            .map(|&[i, j]| (resolve_index(i, self.cloth.nx).unwrap_or(0), resolve_index(j, self.cloth.ny).unwrap_or(0)))
             .collect();
         pins.sort_unstable();
         pins.dedup();
@@ -423,10 +394,34 @@ impl Scene {
     /// Checks every value a solver relies on; the first problem found is returned.
     pub fn validate(&self) -> Result<(), Invalid> {
         let c = &self.cloth;
-        check(c.nx >= 1, "cloth.nx", c.nx, "must be at least 1", "set cloth.nx to the number of points along the first axis, e.g. 32")?;
-        check(c.ny >= 1, "cloth.ny", c.ny, "must be at least 1", "set cloth.ny to the number of points along the second axis, e.g. 32")?;
-        check(c.nx * c.ny >= 2, "cloth.nx * cloth.ny", c.nx * c.ny, "is fewer than 2 points", "give the cloth at least two points")?;
-        check(c.nx * c.ny <= 16_777_216, "cloth.nx * cloth.ny", c.nx * c.ny, "is more than 4096 x 4096 points", "use a smaller grid")?;
+        check(
+            c.nx >= 1,
+            "cloth.nx",
+            c.nx,
+            "must be at least 1",
+            "set cloth.nx to the number of points along the first axis, e.g. 32",
+        )?;
+        check(
+            c.ny >= 1,
+            "cloth.ny",
+            c.ny,
+            "must be at least 1",
+            "set cloth.ny to the number of points along the second axis, e.g. 32",
+        )?;
+        check(
+            c.nx * c.ny >= 2,
+            "cloth.nx * cloth.ny",
+            c.nx * c.ny,
+            "is fewer than 2 points",
+            "give the cloth at least two points",
+        )?;
+        check(
+            c.nx * c.ny <= 16_777_216,
+            "cloth.nx * cloth.ny",
+            c.nx * c.ny,
+            "is more than 4096 x 4096 points",
+            "use a smaller grid",
+        )?;
         positive("cloth.width_m", c.width_m, "give the cloth's extent in metres, e.g. 1.0")?;
         positive("cloth.height_m", c.height_m, "give the cloth's extent in metres, e.g. 1.0")?;
         positive("cloth.mass_kg", c.mass_kg, "give the cloth's total mass in kg, e.g. 512.0")?;
@@ -448,14 +443,16 @@ impl Scene {
                 &format!("use i in 0..{} and j in 0..{} (or -1 for the last)", c.nx, c.ny),
             )?;
         }
-        for (name, f) in [
-            ("structural", &self.springs.structural),
-            ("shear", &self.springs.shear),
-            ("bend", &self.springs.bend),
-        ] {
+        for (name, f) in
+            [("structural", &self.springs.structural), ("shear", &self.springs.shear), ("bend", &self.springs.bend)]
+        {
             if f.enabled {
                 positive(&format!("springs.{name}.k_n_per_m"), f.k_n_per_m, "give a stiffness in N/m, e.g. 35000.0")?;
-                non_negative(&format!("springs.{name}.c_ns_per_m"), f.c_ns_per_m, "give a damping in N s/m (0 for none), e.g. 100.0")?;
+                non_negative(
+                    &format!("springs.{name}.c_ns_per_m"),
+                    f.c_ns_per_m,
+                    "give a damping in N s/m (0 for none), e.g. 100.0",
+                )?;
             }
         }
         check(
@@ -467,8 +464,20 @@ impl Scene {
         )?;
         let s = &self.solver;
         positive("solver.dt_s", s.dt_s, "give the time step in seconds, e.g. 5e-6")?;
-        check(s.dt_s <= 0.1, "solver.dt_s", s.dt_s, "is more than 0.1 s", "use a time step well below the stable estimate `tela info` prints")?;
-        check(s.substeps >= 1, "solver.substeps", s.substeps, "must be at least 1", "set the steps per frame, e.g. 400")?;
+        check(
+            s.dt_s <= 0.1,
+            "solver.dt_s",
+            s.dt_s,
+            "is more than 0.1 s",
+            "use a time step well below the stable estimate `tela info` prints",
+        )?;
+        check(
+            s.substeps >= 1,
+            "solver.substeps",
+            s.substeps,
+            "must be at least 1",
+            "set the steps per frame, e.g. 400",
+        )?;
         check(s.frames >= 1, "solver.frames", s.frames, "must be at least 1", "set the default frame count, e.g. 800")?;
         finite3("solver.gravity_m_s2", s.gravity_m_s2)?;
         if let Some(sp) = &self.sphere {
@@ -483,7 +492,11 @@ impl Scene {
                     "must lie in (0, 1]",
                     "give the per-frame lerp factor, e.g. 0.003",
                 )?;
-                positive("sphere.motion.switch_within_m", *switch_within_m, "give the switch distance in metres, e.g. 0.01")?;
+                positive(
+                    "sphere.motion.switch_within_m",
+                    *switch_within_m,
+                    "give the switch distance in metres, e.g. 0.01",
+                )?;
             }
         }
         Ok(())
@@ -502,11 +515,7 @@ fn check(ok: bool, key: &str, value: impl std::fmt::Display, problem: &str, fix:
     if ok {
         Ok(())
     } else {
-        Err(Invalid {
-            key: key.to_string(),
-            problem: format!("{value} {problem}"),
-            fix: fix.to_string(),
-        })
+        Err(Invalid { key: key.to_string(), problem: format!("{value} {problem}"), fix: fix.to_string() })
     }
 }
 

@@ -133,10 +133,7 @@ fn scalar_step(integrator: Integrator, x: f64, v: f64, h: f64, kappa: f64, gamma
             let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
             let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
             let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
-            (
-                x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
-                v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
-            )
+            (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v))
         }
         Integrator::SymplecticEuler => {
             let v1 = v + h * acc(x, v);

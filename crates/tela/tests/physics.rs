@@ -122,7 +122,8 @@ fn rk4_converges_at_fourth_order() {
 
 #[test]
 fn symplectic_euler_converges_at_first_order() {
-    let errors: Vec<f64> = [4e-4, 2e-4, 1e-4].iter().map(|&dt| hanging_error(Integrator::SymplecticEuler, dt, 1.0)).collect();
+    let errors: Vec<f64> =
+        [4e-4, 2e-4, 1e-4].iter().map(|&dt| hanging_error(Integrator::SymplecticEuler, dt, 1.0)).collect();
     let p = order(&errors);
     assert!((p - 1.0).abs() < 0.2, "symplectic Euler order {p}, errors {errors:?}");
 }
@@ -159,7 +160,8 @@ fn energy(s: &mut dyn Solver) -> (f64, f64) {
 
 #[test]
 fn energy_is_conserved_without_damping() {
-    for (integrator, tol) in [(Integrator::Rk4, 1e-7), (Integrator::Verlet, 1e-4), (Integrator::SymplecticEuler, 1e-3)] {
+    for (integrator, tol) in [(Integrator::Rk4, 1e-7), (Integrator::Verlet, 1e-4), (Integrator::SymplecticEuler, 1e-3)]
+    {
         let mut s = cpu_solver(&undamped_cloth(integrator, true), Precision::F64);
         let (e0, _) = energy(s.as_mut());
         let mut max_kinetic: f64 = 0.0;
@@ -206,7 +208,12 @@ fn momentum_changes_only_by_gravity() {
     let spread = v.iter().map(|v| (v[0].powi(2) + v[2].powi(2)).sqrt()).fold(0.0, f64::max);
     assert!(spread > 1e-2, "internal forces act ({spread} m/s)");
     assert!(p[0].abs() < 1e-9 && p[2].abs() < 1e-9, "horizontal momentum {p:?}");
-    assert!((p[1] + total_mass * G * t).abs() < 1e-8 * total_mass * G * t, "vertical momentum {} vs {}", p[1], -total_mass * G * t);
+    assert!(
+        (p[1] + total_mass * G * t).abs() < 1e-8 * total_mass * G * t,
+        "vertical momentum {} vs {}",
+        p[1],
+        -total_mass * G * t
+    );
 }
 
 #[test]

@@ -74,6 +74,15 @@ pub struct StageInput<'a, T> {
     pub fresh_hi: bool,
 }
 
+/// Per-point masses and the external field: `a = F inv_mass + gravity free`.
+#[derive(Clone, Copy)]
+pub struct Body<'a, T> {
+    pub inv_mass: &'a [T],
+    /// 1 for free points, 0 for pinned ones.
+    pub free: &'a [T],
+    pub gravity: [T; 3],
+}
+
 view!(ForceView { f, dhi });
 view!(AccelView { a });
 
@@ -91,9 +100,7 @@ pub fn accumulate_spring_forces<T: Real>(
     families: &mut [FamilyT<T>],
     buffers: &mut [Soa<T>],
     input: StageInput<'_, T>,
-    inv_mass: &[T],
-    gravity: [T; 3],
-    free: &[T],
+    body: Body<'_, T>,
     accel: &mut Soa<T>,
 ) {
     let (nx, n) = (grid.nx, grid.nx * grid.ny);
@@ -111,9 +118,7 @@ pub fn accumulate_spring_forces<T: Real>(
     let families = &*families;
     let buffers = &*buffers;
     let view = AccelView { start: 0, a: accel.c.each_mut().map(|c| &mut c[..]) };
-    for_chunks(view, nx, grain, grid.parallel, &|v: AccelView<T>| {
-        gather_rows(nx, families, buffers, inv_mass, gravity, free, v)
-    });
+    for_chunks(view, nx, grain, grid.parallel, &|v: AccelView<T>| gather_rows(nx, families, buffers, body, v));
 }
 
 /// Step 1 for the points of `out`, as one run: slots whose partner lies
@@ -168,13 +173,11 @@ fn gather_rows<T: Real>(
     nx: usize,
     families: &[FamilyT<T>],
     buffers: &[Soa<T>],
-    inv_mass: &[T],
-    gravity: [T; 3],
-    free: &[T],
+    body: Body<'_, T>,
     out: AccelView<'_, T>,
 ) {
     let (p0, len, pad) = (out.start, out.len(), pad(nx));
-    let (im, fr) = (&inv_mass[p0..p0 + len], &free[p0..p0 + len]);
+    let (im, fr) = (&body.inv_mass[p0..p0 + len], &body.free[p0..p0 + len]);
     for (d, acc) in out.a.into_iter().enumerate() {
         acc.fill(T::zero());
         for (fam, buf) in families.iter().zip(buffers) {
@@ -186,7 +189,7 @@ fn gather_rows<T: Real>(
                 acc[q] = acc[q] + (own[q] - other[q]);
             }
         }
-        let g = gravity[d];
+        let g = body.gravity[d];
         for q in 0..len {
             acc[q] = acc[q] * im[q] + g * fr[q];
         }

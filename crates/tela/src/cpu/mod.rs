@@ -10,12 +10,15 @@
 //! 4. `collide_sphere`: points inside `R = r + o` get the scene's response
 //!    against the sphere's position at the end of this step.
 
+// SoA kernels index several arrays with one counter.
+#![allow(clippy::needless_range_loop)]
+
 mod chunks;
 mod forces;
 mod soa;
 
 use chunks::{for_chunks, view, Split};
-use forces::{accumulate_spring_forces, pad, FamilyT, Grid, StageInput};
+use forces::{accumulate_spring_forces, pad, Body, FamilyT, Grid, StageInput};
 use soa::{Compensated, Soa};
 
 use crate::collide::{radius_offset, respond, SphereTrack};
@@ -29,7 +32,7 @@ use crate::solver::{Precision, Solver, SolverInfo};
 /// Cloths with at least this many points run their passes on rayon's threads.
 pub const PARALLEL_POINTS: usize = 8192;
 /// Points per parallel task at the least.
-const GRAIN_POINTS: usize = 4096;
+const GRAIN_POINTS: usize = 512;
 
 view!(UpdateView { pos_hi, pos_lo, vel_hi, vel_lo, sum_x, sum_v, stage_lo, stage_v });
 view!(CollideView { pos_hi, pos_lo, vel_hi, vel_lo });
@@ -43,7 +46,9 @@ pub struct CpuOptions {
 
 impl Default for CpuOptions {
     fn default() -> Self {
-        Self { parallel_points: PARALLEL_POINTS }
+        let parallel_points =
+            std::env::var("TELA_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(PARALLEL_POINTS);
+        Self { parallel_points }
     }
 }
 
@@ -145,9 +150,7 @@ impl<T: Real> CpuSolver<T> {
             &mut self.families,
             &mut self.family_force,
             input,
-            &self.inv_mass,
-            self.gravity,
-            &self.free,
+            Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
             &mut self.accel,
         );
     }
@@ -192,13 +195,7 @@ impl<T: Real> CpuSolver<T> {
             self.evaluate(stage == 0);
             let (w, h, last) = (weights[stage], next_h[stage], stage == 3);
             let sixth = dt / T::of(6.0);
-            self.per_point(|v, a| {
-                if last {
-                    rk4_finish(v, a, w, sixth)
-                } else {
-                    rk4_next_stage(v, a, w, h)
-                }
-            });
+            self.per_point(|v, a| if last { rk4_finish(v, a, w, sixth) } else { rk4_next_stage(v, a, w, h) });
         }
     }
 
@@ -238,7 +235,9 @@ impl<T: Real> CpuSolver<T> {
         };
         let (nx, grain, parallel) = (self.grid.nx, self.grid.grain_rows * self.grid.nx, self.grid.parallel);
         let prev = [prev_hi, prev_lo];
-        for_chunks(view, nx, grain, parallel, &|v: CollideView<'_, T>| collide_chunk(v, prev, free, c, big_r, response));
+        for_chunks(view, nx, grain, parallel, &|v: CollideView<'_, T>| {
+            collide_chunk(v, prev, free, c, big_r, response)
+        });
     }
 
     fn step(&mut self, center: Option<([f64; 3], f64)>) {
@@ -265,7 +264,8 @@ fn rk4_next_stage<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, h: T) {
     let n = a[0].len();
     for d in 0..3 {
         let (ka, pl, vh, vl) = (&a[d][..n], &v.pos_lo[d][..n], &v.vel_hi[d][..n], &v.vel_lo[d][..n]);
-        let (sx, sv, sl, kx) = (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n], &mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
+        let (sx, sv, sl, kx) =
+            (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n], &mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
         for q in 0..n {
             sx[q] = sx[q] + w * kx[q];
             sv[q] = sv[q] + w * ka[q];
@@ -281,7 +281,8 @@ fn rk4_finish<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, sixth: T) {
     let n = a[0].len();
     for d in 0..3 {
         let (ka, kx) = (&a[d][..n], &v.stage_v[d][..n]);
-        let (ph, pl, vh, vl) = (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
+        let (ph, pl, vh, vl) =
+            (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
         let (sx, sv) = (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n]);
         for q in 0..n {
             let (h, l) = two_sum(ph[q], pl[q] + sixth * (sx[q] + w * kx[q]));
@@ -303,7 +304,8 @@ fn kick_drift<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T, drift: T, st
     let n = a[0].len();
     for d in 0..3 {
         let ka = &a[d][..n];
-        let (ph, pl, vh, vl) = (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
+        let (ph, pl, vh, vl) =
+            (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
         let (sl, sv) = (&mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
         for q in 0..n {
             let (h, l) = two_sum(vh[q], vl[q] + kick * ka[q]);
@@ -345,13 +347,24 @@ const BLOCK: usize = 16;
 /// trajectory is bent: doing it in f64 keeps an f32 run's contacts those of
 /// the f64 reference, where f32 rounding (1.5e-8 m at r = 0.3) would flip them.
 #[inline(never)]
-fn collide_chunk<T: Real>(v: CollideView<'_, T>, prev: [[&[T]; 3]; 2], free: &[T], c: [f64; 3], big_r: f64, response: Response) {
+fn collide_chunk<T: Real>(
+    v: CollideView<'_, T>,
+    prev: [[&[T]; 3]; 2],
+    free: &[T],
+    c: [f64; 3],
+    big_r: f64,
+    response: Response,
+) {
     let (p0, len) = (v.start, v.len());
     let CollideView { pos_hi, pos_lo, vel_hi, vel_lo, .. } = v;
     let ct = c.map(T::of);
     let margin = T::of(big_r * big_r * (1.0 + 1e-5));
     let rel64 = |hi: [&[T]; 3], lo: [&[T]; 3], i: usize| {
-        V3::new((hi[0][i].f64() - c[0]) + lo[0][i].f64(), (hi[1][i].f64() - c[1]) + lo[1][i].f64(), (hi[2][i].f64() - c[2]) + lo[2][i].f64())
+        V3::new(
+            (hi[0][i].f64() - c[0]) + lo[0][i].f64(),
+            (hi[1][i].f64() - c[1]) + lo[1][i].f64(),
+            (hi[2][i].f64() - c[2]) + lo[2][i].f64(),
+        )
     };
     let split = |x: f64| {
         let h = T::of(x);
@@ -439,7 +452,13 @@ impl<T: Real> Solver for CpuSolver<T> {
         self.vel.to_f64(&mut self.scratch_vel);
         // Metrics are of the frame just finished: the sphere where it stood at its end.
         let sphere = self.sphere.as_ref().map(|t| SphereAt { center: t.center, radius: t.radius });
-        let mut m = metrics::compute(&self.fabric, self.scene.solver.gravity_m_s2, &self.scratch_pos, &self.scratch_vel, sphere);
+        let mut m = metrics::compute(
+            &self.fabric,
+            self.scene.solver.gravity_m_s2,
+            &self.scratch_pos,
+            &self.scratch_vel,
+            sphere,
+        );
         m.frame = self.frame;
         m.time_s = self.time_s();
         Ok(m)
@@ -489,6 +508,10 @@ impl<T: Real> Solver for CpuSolver<T> {
 pub fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }

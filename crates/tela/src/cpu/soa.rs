@@ -39,7 +39,8 @@ pub struct Compensated<T> {
 impl<T: Real> Compensated<T> {
     pub fn from_f64(v: &[[f64; 3]]) -> Self {
         let hi: Soa<T> = Soa::from_f64(v);
-        let lo = Soa { c: std::array::from_fn(|d| v.iter().zip(&hi.c[d]).map(|(p, h)| T::of(p[d] - h.f64())).collect()) };
+        let lo =
+            Soa { c: std::array::from_fn(|d| v.iter().zip(&hi.c[d]).map(|(p, h)| T::of(p[d] - h.f64())).collect()) };
         Self { hi, lo }
     }
     pub fn to_f64(&self, out: &mut Vec<[f64; 3]>) {

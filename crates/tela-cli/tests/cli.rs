@@ -1,0 +1,164 @@
+//! The `tela` binary end to end: outputs, bad input, blow-up.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn tela(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tela")).args(args).output().expect("the tela binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("tela-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn info_reports_the_paper_preset() {
+    let o = tela(&["info", "paper-static"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["particles"], 1024);
+    assert_eq!(v["springs"]["structural"], 1984);
+    assert_eq!(v["springs"]["shear"], 1922);
+    assert_eq!(v["springs"]["total"], 3906);
+    assert_eq!(v["substeps"], 400);
+    assert_eq!(v["dt_s"], 5e-6);
+    let o_m = v["radius_offset_m"].as_f64().unwrap();
+    assert!((o_m - 8.659e-4).abs() < 1e-6, "{o_m}");
+    assert!(v["stable_dt_s"].as_f64().unwrap() > 5e-6);
+}
+
+#[test]
+fn info_flags_a_grid_too_fine_for_the_papers_dt() {
+    let dir = temp_dir("fine");
+    let path = dir.join("fine.toml");
+    std::fs::write(&path, "[cloth]\nnx = 640\nny = 640\npins = [[0, 0], [-1, 0]]\n[sphere]\n").unwrap();
+    let o = tela(&["info", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["stability"]["stable"], false);
+    assert_eq!(v["stability"]["limited_by"], "damping");
+    // `run` refuses it before any work, naming the fix.
+    let o = tela(&["run", path.to_str().unwrap(), "--frames", "1", "--out", dir.join("out").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("solver.dt_s") && e.contains("--force"), "{e}");
+    assert!(!dir.join("out").join("metrics.csv").exists());
+}
+
+#[test]
+fn run_writes_metrics_mesh_and_record() {
+    let dir = temp_dir("run");
+    let o = tela(&["run", "paper-moving", "--frames", "3", "--substeps", "50", "--method", "reflect", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain");
+    assert_eq!(lines.len(), 4);
+    assert!(lines[1].starts_with("1,0.000250000,"), "{}", lines[1]);
+    let obj = std::fs::read_to_string(dir.join("final.obj")).unwrap();
+    assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), 1024);
+    assert_eq!(obj.lines().filter(|l| l.starts_with("vn ")).count(), 1024);
+    assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), 2 * 31 * 31);
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["solver"]["response"], "reflect");
+    assert_eq!(run["frames_completed"], 3);
+    assert_eq!(run["scene"]["solver"]["substeps"], 50);
+    assert!(run["timings"]["steps_per_s"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn export_obj_writes_every_kth_frame() {
+    let dir = temp_dir("export");
+    let objs = dir.join("objs");
+    let o = tela(&[
+        "run", "paper-static", "--frames", "4", "--substeps", "10", "--out", dir.to_str().unwrap(),
+        "--export-obj", objs.to_str().unwrap(), "--every", "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(&objs).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    names.sort();
+    assert_eq!(names, ["frame_0002.obj", "frame_0004.obj"]);
+}
+
+fn assert_bad_input(args: &[&str], must_name: &[&str]) {
+    let o = tela(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    let e = stderr(&o);
+    assert!(!e.contains("panicked"), "{e}");
+    for s in must_name {
+        assert!(e.contains(s), "{args:?}: message lacks `{s}`: {e}");
+    }
+}
+
+#[test]
+fn bad_scenes_are_refused_with_key_and_fix() {
+    let dir = temp_dir("bad");
+    let cases: &[(&str, &str, &[&str])] = &[
+        ("syntax.toml", "[cloth\nnx = 3\n", &["syntax.toml", "TOML"]),
+        ("type.toml", "[cloth]\nnx = \"many\"\n", &["type.toml", "nx"]),
+        ("unknown.toml", "[cloth]\nnx = 4\ncolour = 3\n", &["unknown.toml", "colour"]),
+        ("zero.toml", "[cloth]\nnx = 0\n", &["zero.toml", "cloth.nx", "fix"]),
+        ("mass.toml", "[cloth]\nmass_kg = -2.0\n", &["mass.toml", "cloth.mass_kg", "fix"]),
+        ("pin.toml", "[cloth]\nnx = 8\nny = 8\npins = [[8, 0]]\n", &["pin.toml", "cloth.pins[0]", "fix"]),
+        ("radius.toml", "[sphere]\nradius_m = -0.1\n", &["radius.toml", "sphere.radius_m", "fix"]),
+        ("nan.toml", "[solver]\ndt_s = nan\n", &["nan.toml", "solver.dt_s", "fix"]),
+        ("huge-dt.toml", "[solver]\ndt_s = 0.05\n", &["huge-dt.toml", "solver.dt_s", "stable"]),
+    ];
+    for (name, text, must) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        assert_bad_input(&["run", path.to_str().unwrap(), "--frames", "1", "--out", dir.join("o").to_str().unwrap()], must);
+    }
+    assert_bad_input(&["info", "no-such-scene"], &["no-such-scene", "paper-static"]);
+    assert_bad_input(&["run", "paper-static", "--method", "bounce", "--out", "x"], &["bounce"]);
+}
+
+#[test]
+fn a_blow_up_stops_the_run_and_keeps_what_was_written() {
+    let dir = temp_dir("blowup");
+    let o = tela(&[
+        "run", "paper-static", "--dt", "0.01", "--substeps", "1", "--frames", "500", "--force", "--out", dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("blew up at frame") && e.contains("smaller solver.dt_s"), "{e}");
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows < 500, "stopped early ({rows} rows)");
+    assert!(!csv.contains("NaN") && !csv.contains("inf"), "no garbage rows");
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["frames_completed"].as_u64().unwrap() as usize, rows);
+    assert!(Path::new(&dir.join("final.obj")).exists());
+}
+
+#[test]
+fn bench_writes_json() {
+    let dir = temp_dir("bench");
+    let json = dir.join("bench.json");
+    let o = tela(&["bench", "--sizes", "8,16", "--runs", "3", "--seconds", "0.02", "--json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r.len(), 2);
+    assert_eq!(r[0]["nx"], 8);
+    assert_eq!(r[0]["backend"], "cpu");
+    for k in ["threads", "steps_per_s", "particle_steps_per_s", "spring_evals_per_s"] {
+        assert!(r[0][k].as_f64().unwrap() > 0.0, "{k}");
+    }
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    for sub in ["info", "run", "bench"] {
+        let o = tela(&[sub, "--help"]);
+        assert!(o.status.success());
+        assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));
+    }
+}

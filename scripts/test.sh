@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The test suite: formatting, lints, then every test in release mode (the
+# physics tests simulate hundreds of thousands of steps; GPU tests run on
+# whatever Vulkan device exists, lavapipe here).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/setup.sh
+
+cargo fmt --all --check
+cargo clippy --workspace --all-targets --release -- -D warnings
+cargo test --workspace --release
