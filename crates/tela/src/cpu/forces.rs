@@ -1,30 +1,30 @@
 //! `accumulate_spring_forces`: eq. (1) with axis damping, per family, then
-//! gathered per point into accelerations (no scatter, no atomics).
+//! gathered per point into accelerations (no scatter, no atomics), in one
+//! sweep over the rows that keeps its temporaries in cache.
 //!
-//! 1. For each family, each first point `a` of a spring writes the force on `a`
-//!    into the family's buffer at `a` (slots without a spring stay 0).
-//! 2. Each point gathers `+f[p]` (it is the first point) and `-f[p - offset]`
-//!    (it is the second) over families, then `a = F / m + g` (0 if pinned).
-//!    The buffers are padded in front so `p - offset` is always a zero slot
-//!    where no spring exists, which keeps the gather one branch-free pass.
+//! The rows are split into bands (one per thread, with their own scratch), and
+//! each band is swept in blocks of rows:
+//! 1. For each family, every spring whose first point `a` lies in the block
+//!    writes the force on `a` into the band's force buffer (slots without a
+//!    spring are zeroed). The buffer also holds the two rows before the block,
+//!    since a family reaches at most two rows up.
+//! 2. Each point of the block gathers `+f[p]` (it is the first point) and
+//!    `-f[p - offset]` (it is the second) over families: `a = F / m + g`.
+//! 3. The integrator's update runs on the block while its data is hot.
 //!
-//! Within one step the high parts do not change (RK4's stage offsets live in
-//! the low parts), so `hi_a - hi_b` is computed at the first stage and reused.
+//! A band's first block needs forces of the two rows above the band: it
+//! computes them itself (a halo), so bands share nothing they write.
 //!
-//! Spring vectors are formed as `(hi_a - hi_b) + (lo_a - lo_b)`, where `lo`
-//! carries the compensated low part of the position plus the RK4 stage offset,
-//! so that f32 keeps the small stage displacements (SPEC §3).
+//! Spring vectors are `(hi_a - hi_b) + (lo_a - lo_b)`, where `lo` carries the
+//! compensated low part plus the RK4 stage offset (SPEC §3). Within one step
+//! the high parts do not change, so `hi_a - hi_b` is computed once per step
+//! (`difference_high_parts`) and reused by every stage.
 
-use super::chunks::{for_chunks, view, Split};
+use std::ops::Range;
+
 use super::soa::Soa;
 use crate::fabric::Family;
 use crate::real::Real;
-
-/// Zero slots before each family buffer (at least the largest `offset`), so
-/// that `p - offset` never underflows.
-pub fn pad(nx: usize) -> usize {
-    2 * nx + 2
-}
 
 /// A family with its constants in the solver's float type.
 #[derive(Debug, Clone)]
@@ -33,45 +33,31 @@ pub struct FamilyT<T> {
     pub c: T,
     pub rest: T,
     pub offset: isize,
-    /// First-point slots whose partner is outside the grid, as ranges to zero.
-    pub dead: Vec<std::ops::Range<usize>>,
-    /// `hi_a - hi_b` of every spring, cached for the later stages of a step.
-    pub dhi: Soa<T>,
+    /// Columns of first points that have a partner.
+    pub cols: Range<usize>,
+    /// Rows of first points that have a partner.
+    pub rows: Range<usize>,
 }
 
 impl<T: Real> FamilyT<T> {
     pub fn new(f: &Family, nx: usize, ny: usize) -> Self {
-        let (ir, jr) = (f.i_range(nx), f.j_range(ny));
-        let mut dead = Vec::new();
-        for j in 0..ny {
-            if jr.contains(&j) {
-                dead.push(j * nx..j * nx + ir.start);
-                dead.push(j * nx + ir.end..(j + 1) * nx);
-            } else {
-                dead.push(j * nx..(j + 1) * nx);
-            }
-        }
-        dead.retain(|r| !r.is_empty());
         Self {
             k: T::of(f.k),
             c: T::of(f.c),
             rest: T::of(f.rest_m),
             offset: f.offset(nx),
-            dead,
-            dhi: Soa::zeros(nx * ny),
+            cols: f.i_range(nx),
+            rows: f.j_range(ny),
         }
     }
 }
 
-/// What a force evaluation reads: position high parts, low parts (with stage
-/// offset) and stage velocities.
+/// What a force evaluation reads: the low parts (with stage offset) and stage
+/// velocities of every point. The high parts enter through the cached differences.
 #[derive(Clone, Copy)]
 pub struct StageInput<'a, T> {
-    pub hi: [&'a [T]; 3],
     pub lo: [&'a [T]; 3],
     pub v: [&'a [T]; 3],
-    /// The high parts changed since the last evaluation.
-    pub fresh_hi: bool,
 }
 
 /// Per-point masses and the external field: `a = F inv_mass + gravity free`.
@@ -83,79 +69,153 @@ pub struct Body<'a, T> {
     pub gravity: [T; 3],
 }
 
-view!(ForceView { f, dhi });
-view!(AccelView { a });
-
-pub struct Grid {
-    pub nx: usize,
-    pub ny: usize,
-    pub parallel: bool,
-    /// Rows per parallel task at the least.
-    pub grain_rows: usize,
+/// One band of rows and the scratch only its sweep touches.
+pub struct Band<T> {
+    pub rows: Range<usize>,
+    /// First row whose springs the band evaluates (two above `rows`, clamped).
+    halo_start: usize,
+    /// Per family, `hi_a - hi_b` for first points in rows `halo_start..rows.end`.
+    dhi: Vec<Soa<T>>,
+    /// Per family, forces of first points in two rows plus one block.
+    force: Vec<Soa<T>>,
+    /// Accelerations of one block.
+    pub accel: Soa<T>,
+    /// Positions of one block before its update (the ray-sphere response needs them).
+    pub prev_hi: Soa<T>,
+    pub prev_lo: Soa<T>,
 }
 
-/// Computes every point's acceleration into `accel` from `input`.
-pub fn accumulate_spring_forces<T: Real>(
-    grid: &Grid,
-    families: &mut [FamilyT<T>],
-    buffers: &mut [Soa<T>],
-    input: StageInput<'_, T>,
-    body: Body<'_, T>,
-    accel: &mut Soa<T>,
-) {
-    let (nx, n) = (grid.nx, grid.nx * grid.ny);
-    let grain = grid.grain_rows * nx;
-    let pad = pad(nx);
-    for (fam, buf) in families.iter_mut().zip(buffers.iter_mut()) {
-        let f = buf.c.each_mut().map(|c| &mut c[pad..pad + n]);
-        let view = ForceView { start: 0, f, dhi: fam.dhi.muts() };
-        let (k, c, rest, offset) = (fam.k, fam.c, fam.rest, fam.offset);
-        for_chunks(view, nx, grain, grid.parallel, &|v: ForceView<T>| spring_run(k, c, rest, offset, &input, v));
-        for r in &fam.dead {
-            buf.c.iter_mut().for_each(|c| c[pad + r.start..pad + r.end].fill(T::zero()));
+impl<T: Real> Band<T> {
+    pub fn new(rows: Range<usize>, nx: usize, block_rows: usize, families: usize) -> Self {
+        let halo_start = rows.start.saturating_sub(2);
+        let block = block_rows * nx;
+        Self {
+            dhi: (0..families).map(|_| Soa::zeros((rows.end - halo_start) * nx)).collect(),
+            force: (0..families).map(|_| Soa::zeros((block_rows + 2) * nx)).collect(),
+            accel: Soa::zeros(block),
+            prev_hi: Soa::zeros(block),
+            prev_lo: Soa::zeros(block),
+            rows,
+            halo_start,
         }
     }
-    let families = &*families;
-    let buffers = &*buffers;
-    let view = AccelView { start: 0, a: accel.c.each_mut().map(|c| &mut c[..]) };
-    for_chunks(view, nx, grain, grid.parallel, &|v: AccelView<T>| gather_rows(nx, families, buffers, body, v));
+
+    /// Caches `hi_a - hi_b` for every spring the band evaluates.
+    pub fn difference_high_parts(&mut self, nx: usize, families: &[FamilyT<T>], hi: [&[T]; 3]) {
+        let n = hi[0].len();
+        let base = self.halo_start * nx;
+        for (fam, dhi) in families.iter().zip(&mut self.dhi) {
+            let lo = base;
+            let end = (self.rows.end * nx).min((n as isize - fam.offset).max(0) as usize);
+            if end <= lo {
+                continue;
+            }
+            let (a0, b0, len) = (lo, (lo as isize + fam.offset) as usize, end - lo);
+            for d in 0..3 {
+                let (ha, hb, out) = (&hi[d][a0..a0 + len], &hi[d][b0..b0 + len], &mut dhi.c[d][..len]);
+                for q in 0..len {
+                    out[q] = ha[q] - hb[q];
+                }
+            }
+        }
+    }
+
+    /// Step 1 for first-point rows `r0..r1` into force-buffer rows from `buf_row`.
+    pub fn spring_forces(
+        &mut self,
+        nx: usize,
+        families: &[FamilyT<T>],
+        s: StageInput<'_, T>,
+        rows: Range<usize>,
+        buf_row: usize,
+    ) {
+        let n_all = s.lo[0].len() as isize;
+        for ((fam, dhi), force) in families.iter().zip(&self.dhi).zip(&mut self.force) {
+            let lo = rows.start * nx;
+            let hi = ((rows.end * nx) as isize).min(n_all - fam.offset).max(lo as isize) as usize;
+            let out0 = buf_row * nx;
+            if hi > lo {
+                spring_run(fam, &s, dhi, lo - self.halo_start * nx, force, out0, lo, hi - lo);
+            }
+            // Slots without a spring: row ends and rows whose partner is off the grid.
+            for r in rows.clone() {
+                let row = out0 + (r - rows.start) * nx;
+                let live = if fam.rows.contains(&r) { fam.cols.clone() } else { 0..0 };
+                for c in force.c.iter_mut() {
+                    c[row..row + live.start].fill(T::zero());
+                    c[row + live.end..row + nx].fill(T::zero());
+                }
+            }
+        }
+    }
+
+    /// Zeroes force-buffer rows `buf_rows` (rows above the grid).
+    pub fn zero_force_rows(&mut self, nx: usize, buf_rows: Range<usize>) {
+        for f in &mut self.force {
+            f.c.iter_mut().for_each(|c| c[buf_rows.start * nx..buf_rows.end * nx].fill(T::zero()));
+        }
+    }
+
+    /// Moves the last two rows of a `rows`-row block to the top of the force buffer.
+    pub fn shift_force_rows(&mut self, nx: usize, rows: usize) {
+        for f in &mut self.force {
+            for c in f.c.iter_mut() {
+                c.copy_within(rows * nx..(rows + 2) * nx, 0);
+            }
+        }
+    }
+
+    /// Step 2 for the block of `len` points starting at point `p0` into `accel`.
+    pub fn gather(&mut self, families: &[FamilyT<T>], body: Body<'_, T>, nx: usize, p0: usize, len: usize) {
+        let (im, fr) = (&body.inv_mass[p0..p0 + len], &body.free[p0..p0 + len]);
+        let own0 = 2 * nx;
+        for (d, acc) in self.accel.c.iter_mut().enumerate() {
+            let acc = &mut acc[..len];
+            acc.fill(T::zero());
+            for (fam, buf) in families.iter().zip(&self.force) {
+                let f = &buf.c[d];
+                let own = &f[own0..own0 + len];
+                let o = (own0 as isize - fam.offset) as usize;
+                let other = &f[o..o + len];
+                for q in 0..len {
+                    acc[q] = acc[q] + (own[q] - other[q]);
+                }
+            }
+            let g = body.gravity[d];
+            for q in 0..len {
+                acc[q] = acc[q] * im[q] + g * fr[q];
+            }
+        }
+    }
 }
 
-/// Step 1 for the points of `out`, as one run: slots whose partner lies
-/// outside the grid (row ends) are computed too and zeroed afterwards, which is
-/// faster than stopping at each row end.
+/// Forces of `n` springs with first points `a0..a0 + n`.
+#[allow(clippy::too_many_arguments)]
 #[inline(never)]
-fn spring_run<T: Real>(k: T, c: T, rest: T, offset: isize, s: &StageInput<'_, T>, out: ForceView<'_, T>) {
-    let n_all = s.hi[0].len() as isize;
-    let lo = (out.start as isize).max(-offset) as usize;
-    let hi = ((out.start + out.len()) as isize).min(n_all - offset) as usize;
-    if hi <= lo {
-        return;
-    }
-    let (a0, b0, n, o0) = (lo, (lo as isize + offset) as usize, hi - lo, lo - out.start);
-    let [ox, oy, oz] = out.f;
-    let [hx, hy, hz] = out.dhi;
-    let (dhx, dhy, dhz) = (&mut hx[o0..o0 + n], &mut hy[o0..o0 + n], &mut hz[o0..o0 + n]);
-    if s.fresh_hi {
-        let (hax, hay, haz) = (&s.hi[0][a0..a0 + n], &s.hi[1][a0..a0 + n], &s.hi[2][a0..a0 + n]);
-        let (hbx, hby, hbz) = (&s.hi[0][b0..b0 + n], &s.hi[1][b0..b0 + n], &s.hi[2][b0..b0 + n]);
-        for q in 0..n {
-            dhx[q] = hax[q] - hbx[q];
-            dhy[q] = hay[q] - hby[q];
-            dhz[q] = haz[q] - hbz[q];
-        }
-    }
+fn spring_run<T: Real>(
+    fam: &FamilyT<T>,
+    s: &StageInput<'_, T>,
+    dhi: &Soa<T>,
+    d0: usize,
+    out: &mut Soa<T>,
+    o0: usize,
+    a0: usize,
+    n: usize,
+) {
+    let b0 = (a0 as isize + fam.offset) as usize;
+    let (dhx, dhy, dhz) = (&dhi.c[0][d0..d0 + n], &dhi.c[1][d0..d0 + n], &dhi.c[2][d0..d0 + n]);
     let (lax, lay, laz) = (&s.lo[0][a0..a0 + n], &s.lo[1][a0..a0 + n], &s.lo[2][a0..a0 + n]);
     let (lbx, lby, lbz) = (&s.lo[0][b0..b0 + n], &s.lo[1][b0..b0 + n], &s.lo[2][b0..b0 + n]);
     let (vax, vay, vaz) = (&s.v[0][a0..a0 + n], &s.v[1][a0..a0 + n], &s.v[2][a0..a0 + n]);
     let (vbx, vby, vbz) = (&s.v[0][b0..b0 + n], &s.v[1][b0..b0 + n], &s.v[2][b0..b0 + n]);
+    let [ox, oy, oz] = out.muts();
     let (fx, fy, fz) = (&mut ox[o0..o0 + n], &mut oy[o0..o0 + n], &mut oz[o0..o0 + n]);
-    let tiny = T::min_positive_value();
+    let (k, c, rest, tiny) = (fam.k, fam.c, fam.rest, T::min_positive_value());
     for q in 0..n {
         let dx = dhx[q] + (lax[q] - lbx[q]);
         let dy = dhy[q] + (lay[q] - lby[q]);
         let dz = dhz[q] + (laz[q] - lbz[q]);
-        // Clamped so that a dead pair that happens to coincide stays finite.
+        // Clamped so that a pair without a spring that happens to coincide stays finite.
         let len = (dx * dx + dy * dy + dz * dz).sqrt().max(tiny);
         let inv = T::one() / len;
         let (ux, uy, uz) = (dx * inv, dy * inv, dz * inv);
@@ -164,34 +224,5 @@ fn spring_run<T: Real>(k: T, c: T, rest: T, offset: isize, s: &StageInput<'_, T>
         fx[q] = mag * ux;
         fy[q] = mag * uy;
         fz[q] = mag * uz;
-    }
-}
-
-/// Step 2 for the points of `out`.
-#[inline(never)]
-fn gather_rows<T: Real>(
-    nx: usize,
-    families: &[FamilyT<T>],
-    buffers: &[Soa<T>],
-    body: Body<'_, T>,
-    out: AccelView<'_, T>,
-) {
-    let (p0, len, pad) = (out.start, out.len(), pad(nx));
-    let (im, fr) = (&body.inv_mass[p0..p0 + len], &body.free[p0..p0 + len]);
-    for (d, acc) in out.a.into_iter().enumerate() {
-        acc.fill(T::zero());
-        for (fam, buf) in families.iter().zip(buffers) {
-            let f = &buf.c[d];
-            let own = &f[pad + p0..pad + p0 + len];
-            let o = (pad + p0) as isize - fam.offset;
-            let other = &f[o as usize..o as usize + len];
-            for q in 0..len {
-                acc[q] = acc[q] + (own[q] - other[q]);
-            }
-        }
-        let g = body.gravity[d];
-        for q in 0..len {
-            acc[q] = acc[q] * im[q] + g * fr[q];
-        }
     }
 }

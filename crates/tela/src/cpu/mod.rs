@@ -1,83 +1,94 @@
 //! The CPU reference solver: structure-of-arrays state, compensated (two-sum)
-//! positions and velocities, rayon row tasks for large cloths.
+//! positions and velocities, one cache-friendly sweep per force evaluation,
+//! split into row bands on rayon's threads for large cloths.
 //!
 //! One step (SPEC §3, §4):
-//! 1. Keep the step's start positions (the ray-sphere response needs them).
-//! 2. Integrate: RK4 evaluates [`accumulate_spring_forces`] four times, each
-//!    stage reading `x + h k` with the offset `h k` in the low part; symplectic
-//!    Euler and Verlet once each.
-//! 3. Add the increments with two-sum into `hi + lo`.
-//! 4. `collide_sphere`: points inside `R = r + o` get the scene's response
-//!    against the sphere's position at the end of this step.
+//! 1. `difference_high_parts`: cache `hi_a - hi_b` of every spring (the high
+//!    parts are fixed within a step).
+//! 2. Integrate: RK4 sweeps four times, each stage reading `x + h k` with the
+//!    offset `h k` in the low part (double-buffered, so bands never race);
+//!    symplectic Euler sweeps once; Verlet drifts, then sweeps once.
+//! 3. The last sweep adds the increments with two-sum into `hi + lo` and runs
+//!    `collide_sphere` on each block against the sphere's position at the end
+//!    of this step, while the block is in cache.
 
 // SoA kernels index several arrays with one counter.
 #![allow(clippy::needless_range_loop)]
 
 mod chunks;
+mod contact;
 mod forces;
+mod integrate;
 mod soa;
 
-use chunks::{for_chunks, view, Split};
-use forces::{accumulate_spring_forces, pad, Body, FamilyT, Grid, StageInput};
+use chunks::Split;
+use contact::{collide_sphere, PointsMut, SphereStep};
+use forces::{Band, Body, FamilyT, StageInput};
+use integrate::{load_state_as_next, verlet_kick_drift, StateView, Update};
 use soa::{Compensated, Soa};
 
-use crate::collide::{radius_offset, respond, SphereTrack};
+use crate::collide::{radius_offset, SphereTrack};
 use crate::error::SolverError;
 use crate::fabric::Fabric;
 use crate::metrics::{self, FrameMetrics, SphereAt};
-use crate::real::{two_sum, Real, V3};
+use crate::real::Real;
 use crate::scene::{Integrator, Response, Scene};
 use crate::solver::{Precision, Solver, SolverInfo};
 
-/// Cloths with at least this many points run their passes on rayon's threads.
+/// Cloths with at least this many points run their sweeps on rayon's threads.
 pub const PARALLEL_POINTS: usize = 8192;
-/// Points per parallel task at the least.
-const GRAIN_POINTS: usize = 512;
-
-view!(UpdateView { pos_hi, pos_lo, vel_hi, vel_lo, sum_x, sum_v, stage_lo, stage_v });
-view!(CollideView { pos_hi, pos_lo, vel_hi, vel_lo });
+/// Points per block of a sweep (the block's temporaries stay in L1/L2).
+const BLOCK_POINTS: usize = 1024;
 
 /// Tunables of the CPU backend.
 #[derive(Debug, Clone, Copy)]
 pub struct CpuOptions {
-    /// Use rayon when the cloth has at least this many points (default: [`PARALLEL_POINTS`]).
+    /// Use rayon when the cloth has at least this many points (default:
+    /// [`PARALLEL_POINTS`], or the `TELA_PARALLEL_POINTS` environment variable).
     pub parallel_points: usize,
 }
 
 impl Default for CpuOptions {
     fn default() -> Self {
-        let parallel_points =
-            std::env::var("TELA_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(PARALLEL_POINTS);
-        Self { parallel_points }
+        let env = std::env::var("TELA_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok());
+        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS) }
     }
+}
+
+/// A stage's input: low parts with the stage offset, and stage velocities.
+struct StageBuffers<T> {
+    lo: Soa<T>,
+    v: Soa<T>,
 }
 
 pub struct CpuSolver<T: Real> {
     scene: Scene,
     fabric: Fabric,
     response: Response,
-    grid: Grid,
+    nx: usize,
+    parallel: bool,
+    threads: usize,
+    block_rows: usize,
     families: Vec<FamilyT<T>>,
+    bands: Vec<Band<T>>,
     inv_mass: Vec<T>,
     free: Vec<T>,
     gravity: [T; 3],
     dt: T,
     pos: Compensated<T>,
     vel: Compensated<T>,
-    /// Position at the start of the step.
-    prev: Compensated<T>,
-    /// Low part of the stage position (`lo + h k_x`) and stage velocity.
-    stage_lo: Soa<T>,
-    stage_v: Soa<T>,
+    /// Stage input, double-buffered: sweeps read `stage[cur]`, write the other.
+    stage: [StageBuffers<T>; 2],
+    cur: usize,
     /// Weighted RK4 sums of `k_x` and `k_v`.
     sum_x: Soa<T>,
     sum_v: Soa<T>,
+    /// Verlet's last acceleration, reused by the next step's first half kick
+    /// (kept across collision responses, as velocity Verlet in games does).
     accel: Soa<T>,
-    family_force: Vec<Soa<T>>,
-    /// Verlet reuses the last step's acceleration (kept across collision
-    /// responses, as velocity Verlet in games does: the damping term of a
-    /// point just reflected is one step stale).
     verlet_accel_valid: bool,
+    /// Verlet's positions at the step's start (it moves points before its sweep).
+    verlet_prev: Compensated<T>,
     sphere: Option<SphereTrack>,
     sphere_start: Option<SphereTrack>,
     frame: u64,
@@ -102,32 +113,119 @@ pub fn sphere_track(scene: &Scene, fabric: &Fabric) -> Option<SphereTrack> {
     })
 }
 
+/// What every sweep shares.
+struct SweepCtx<'a, T> {
+    nx: usize,
+    block_rows: usize,
+    families: &'a [FamilyT<T>],
+    input: StageInput<'a, T>,
+    body: Body<'a, T>,
+    update: Update<T>,
+    sphere: Option<SphereStep>,
+    /// Step-start positions of all points when the sweep's own block copy
+    /// would be too late (Verlet).
+    prev: Option<[[&'a [T]; 3]; 2]>,
+}
+
+/// Splits the state at band boundaries and sweeps the bands in parallel.
+fn sweep_bands<T: Real>(ctx: &SweepCtx<'_, T>, bands: &mut [Band<T>], state: StateView<'_, T>, parallel: bool) {
+    if bands.len() == 1 {
+        return sweep_band(ctx, &mut bands[0], state);
+    }
+    let mid = bands.len() / 2;
+    let at = bands[mid].rows.start * ctx.nx - state.start;
+    let (a, b) = state.split_at(at);
+    let (ba, bb) = bands.split_at_mut(mid);
+    if parallel {
+        rayon::join(|| sweep_bands(ctx, ba, a, parallel), || sweep_bands(ctx, bb, b, parallel));
+    } else {
+        sweep_bands(ctx, ba, a, parallel);
+        sweep_bands(ctx, bb, b, parallel);
+    }
+}
+
+/// One band, block by block: forces, gather, update, collision.
+fn sweep_band<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: StateView<'_, T>) {
+    let (nx, fams) = (ctx.nx, ctx.families);
+    let rows = band.rows.clone();
+    // The two rows above the band: computed here (a halo), or zero above the grid.
+    let halo = rows.start.saturating_sub(2)..rows.start;
+    band.zero_force_rows(nx, 0..2 - halo.len());
+    if !halo.is_empty() {
+        band.spring_forces(nx, fams, ctx.input, halo.clone(), 2 - halo.len());
+    }
+    let mut j0 = rows.start;
+    while j0 < rows.end {
+        let j1 = (j0 + ctx.block_rows).min(rows.end);
+        band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
+        let (p0, len) = (j0 * nx, (j1 - j0) * nx);
+        band.gather(fams, ctx.body, nx, p0, len);
+        let mut block = state.sub(p0 - state.start, len);
+        let contact = ctx.sphere.filter(|_| ctx.update.moves_points());
+        if contact.is_some() && ctx.prev.is_none() {
+            for d in 0..3 {
+                band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
+                band.prev_lo.c[d][..len].copy_from_slice(block.pos_lo[d]);
+            }
+        }
+        let kv = ctx.input.v.map(|c| &c[p0..p0 + len]);
+        ctx.update.apply(&mut block, band.accel.refs().map(|c| &c[..len]), kv);
+        if let Some(sphere) = contact {
+            let prev = match ctx.prev {
+                Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
+                None => [band.prev_hi.refs().map(|c| &c[..len]), band.prev_lo.refs().map(|c| &c[..len])],
+            };
+            let pts = PointsMut {
+                pos_hi: block.pos_hi.each_mut().map(|c| &mut **c),
+                pos_lo: block.pos_lo.each_mut().map(|c| &mut **c),
+                vel_hi: block.vel_hi.each_mut().map(|c| &mut **c),
+                vel_lo: block.vel_lo.each_mut().map(|c| &mut **c),
+            };
+            collide_sphere(pts, prev, &ctx.body.free[p0..p0 + len], sphere);
+        }
+        if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
+            load_state_as_next(&mut block);
+        }
+        band.shift_force_rows(nx, j1 - j0);
+        j0 = j1;
+    }
+}
+
 impl<T: Real> CpuSolver<T> {
     pub fn new(scene: &Scene, options: CpuOptions) -> Self {
         let fabric = Fabric::from_scene(scene);
         let (nx, ny, n) = (fabric.nx, fabric.ny, fabric.points());
-        let parallel = n >= options.parallel_points && rayon::current_num_threads() > 1;
-        let grid = Grid { nx, ny, parallel, grain_rows: GRAIN_POINTS.div_ceil(nx).max(1) };
-        let families = fabric.families.iter().map(|f| FamilyT::new(f, nx, ny)).collect();
+        let threads = rayon::current_num_threads();
+        let parallel = n >= options.parallel_points && threads > 1 && ny >= 2 * threads;
+        let block_rows = BLOCK_POINTS.div_ceil(nx).max(2);
+        let families: Vec<FamilyT<T>> = fabric.families.iter().map(|f| FamilyT::new(f, nx, ny)).collect();
+        let nbands = if parallel { threads } else { 1 };
+        let bands = (0..nbands)
+            .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
+            .collect();
         let sphere = sphere_track(scene, &fabric);
+        let zeros = || StageBuffers { lo: Soa::zeros(n), v: Soa::zeros(n) };
         let mut s = Self {
             response: scene.collision.response,
-            grid,
+            nx,
+            parallel,
+            threads: nbands,
+            block_rows,
             families,
+            bands,
             inv_mass: fabric.inv_mass.iter().map(|&m| T::of(m)).collect(),
             free: fabric.inv_mass.iter().map(|&m| if m > 0.0 { T::one() } else { T::zero() }).collect(),
             gravity: scene.solver.gravity_m_s2.map(T::of),
             dt: T::of(scene.solver.dt_s),
             pos: Compensated::from_f64(&fabric.rest_positions),
             vel: Compensated::from_f64(&vec![[0.0; 3]; n]),
-            prev: Compensated::from_f64(&fabric.rest_positions),
-            stage_lo: Soa::zeros(n),
-            stage_v: Soa::zeros(n),
+            stage: [zeros(), zeros()],
+            cur: 0,
             sum_x: Soa::zeros(n),
             sum_v: Soa::zeros(n),
             accel: Soa::zeros(n),
-            family_force: fabric.families.iter().map(|_| Soa::zeros(n + pad(nx))).collect(),
             verlet_accel_valid: false,
+            verlet_prev: Compensated::from_f64(&fabric.rest_positions),
             sphere_start: sphere.clone(),
             sphere,
             frame: 0,
@@ -141,24 +239,39 @@ impl<T: Real> CpuSolver<T> {
         s
     }
 
-    /// Acceleration at (`pos.hi`, `stage_lo`, `stage_v`) into `accel`;
-    /// `fresh_hi` when `pos.hi` changed since the last call.
-    fn evaluate(&mut self, fresh_hi: bool) {
-        let input = StageInput { hi: self.pos.hi.refs(), lo: self.stage_lo.refs(), v: self.stage_v.refs(), fresh_hi };
-        accumulate_spring_forces(
-            &self.grid,
-            &mut self.families,
-            &mut self.family_force,
-            input,
-            Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
-            &mut self.accel,
-        );
+    /// Step 1: the high-part differences, per band.
+    fn difference_high_parts(&mut self) {
+        let (nx, fams, hi) = (self.nx, &self.families[..], self.pos.hi.refs());
+        if self.parallel {
+            use rayon::prelude::*;
+            self.bands.par_iter_mut().for_each(|b| b.difference_high_parts(nx, fams, hi));
+        } else {
+            self.bands.iter_mut().for_each(|b| b.difference_high_parts(nx, fams, hi));
+        }
     }
 
-    /// Runs `f` on each chunk of the per-point state with the matching slice of `accel`.
-    fn per_point(&mut self, f: impl Fn(UpdateView<'_, T>, [&[T]; 3]) + Sync) {
-        let (nx, grain, parallel) = (self.grid.nx, self.grid.grain_rows * self.grid.nx, self.grid.parallel);
-        let view = UpdateView {
+    /// One force evaluation over the whole cloth, `update` applied per block.
+    fn sweep(&mut self, update: Update<T>, sphere: Option<SphereStep>) {
+        let (cur, next) = {
+            let [a, b] = &mut self.stage;
+            if self.cur == 0 {
+                (&*a, b)
+            } else {
+                (&*b, a)
+            }
+        };
+        let verlet_prev = [self.verlet_prev.hi.refs(), self.verlet_prev.lo.refs()];
+        let ctx = SweepCtx {
+            nx: self.nx,
+            block_rows: self.block_rows,
+            families: &self.families,
+            input: StageInput { lo: cur.lo.refs(), v: cur.v.refs() },
+            body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
+            update,
+            sphere,
+            prev: matches!(update, Update::VerletKick { .. }).then_some(verlet_prev),
+        };
+        let state = StateView {
             start: 0,
             pos_hi: self.pos.hi.muts(),
             pos_lo: self.pos.lo.muts(),
@@ -166,245 +279,80 @@ impl<T: Real> CpuSolver<T> {
             vel_lo: self.vel.lo.muts(),
             sum_x: self.sum_x.muts(),
             sum_v: self.sum_v.muts(),
-            stage_lo: self.stage_lo.muts(),
-            stage_v: self.stage_v.muts(),
+            next_lo: next.lo.muts(),
+            next_v: next.v.muts(),
+            cache: self.accel.muts(),
         };
-        let accel = self.accel.refs();
-        for_chunks(view, nx, grain, parallel, &|v: UpdateView<'_, T>| {
-            let (p0, len) = (v.start, v.len());
-            f(v, accel.map(|c| &c[p0..p0 + len]));
-        });
-    }
-
-    /// Stage 1 input: the state itself.
-    fn load_state_stage(&mut self) {
-        self.stage_lo.copy_from(&self.pos.lo);
-        for d in 0..3 {
-            let (vh, vl, sv) = (&self.vel.hi.c[d], &self.vel.lo.c[d], &mut self.stage_v.c[d]);
-            sv.iter_mut().zip(vh.iter().zip(vl)).for_each(|(s, (&h, &l))| *s = h + l);
+        sweep_bands(&ctx, &mut self.bands, state, self.parallel);
+        if update.writes_next() {
+            self.cur ^= 1;
         }
     }
 
-    fn rk4_step(&mut self) {
+    fn rk4_step(&mut self, sphere: Option<SphereStep>) {
         let dt = self.dt;
         let half = dt * T::of(0.5);
-        let weights = [T::one(), T::of(2.0), T::of(2.0), T::one()];
-        let next_h = [half, half, dt, T::zero()];
-        self.load_state_stage();
-        for stage in 0..4 {
-            self.evaluate(stage == 0);
-            let (w, h, last) = (weights[stage], next_h[stage], stage == 3);
-            let sixth = dt / T::of(6.0);
-            self.per_point(|v, a| if last { rk4_finish(v, a, w, sixth) } else { rk4_next_stage(v, a, w, h) });
-        }
+        let two = T::of(2.0);
+        self.sweep(Update::Rk4Stage { w: T::one(), h: half }, None);
+        self.sweep(Update::Rk4Stage { w: two, h: half }, None);
+        self.sweep(Update::Rk4Stage { w: two, h: dt }, None);
+        self.sweep(Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) }, sphere);
     }
 
-    fn symplectic_euler_step(&mut self) {
-        let dt = self.dt;
-        self.load_state_stage();
-        self.evaluate(true);
-        self.per_point(|v, a| kick_drift(v, a, dt, dt, false));
-    }
-
-    fn verlet_step(&mut self) {
-        let dt = self.dt;
-        let half = dt * T::of(0.5);
+    fn verlet_step(&mut self, sphere: Option<SphereStep>) {
+        let (dt, half) = (self.dt, self.dt * T::of(0.5));
         if !self.verlet_accel_valid {
-            self.load_state_stage();
-            self.evaluate(true);
+            self.difference_high_parts();
+            self.sweep(Update::StoreAccel, None);
+            self.verlet_accel_valid = true;
         }
-        // Half kick and drift; the stage input becomes (x1, v_half + dt/2 a): with
-        // a velocity-dependent force, evaluating at v_half alone is first order.
-        self.per_point(|v, a| kick_drift(v, a, half, dt, true));
-        self.evaluate(true);
-        self.per_point(|v, a| kick(v, a, half));
-        self.verlet_accel_valid = true;
-    }
-
-    /// Applies the response to every free point inside `R` of the sphere at `center`.
-    fn collide_sphere(&mut self, center: [f64; 3], big_r: f64) {
-        let (c, big_r) = (center, big_r);
-        let response = self.response;
-        let (prev_hi, prev_lo, free) = (self.prev.hi.refs(), self.prev.lo.refs(), &self.free[..]);
-        let view = CollideView {
+        if sphere.is_some() {
+            self.verlet_prev.hi.copy_from(&self.pos.hi);
+            self.verlet_prev.lo.copy_from(&self.pos.lo);
+        }
+        let next = &mut self.stage[self.cur ^ 1];
+        let view = StateView {
             start: 0,
             pos_hi: self.pos.hi.muts(),
             pos_lo: self.pos.lo.muts(),
             vel_hi: self.vel.hi.muts(),
             vel_lo: self.vel.lo.muts(),
+            sum_x: self.sum_x.muts(),
+            sum_v: self.sum_v.muts(),
+            next_lo: next.lo.muts(),
+            next_v: next.v.muts(),
+            cache: self.accel.muts(),
         };
-        let (nx, grain, parallel) = (self.grid.nx, self.grid.grain_rows * self.grid.nx, self.grid.parallel);
-        let prev = [prev_hi, prev_lo];
-        for_chunks(view, nx, grain, parallel, &|v: CollideView<'_, T>| {
-            collide_chunk(v, prev, free, c, big_r, response)
-        });
+        verlet_kick_drift(view, half, dt);
+        self.cur ^= 1;
+        self.difference_high_parts();
+        self.sweep(Update::VerletKick { half }, sphere);
+    }
+
+    /// Makes the state itself the current stage input.
+    fn load_state_stage(&mut self) {
+        let cur = &mut self.stage[self.cur];
+        cur.lo.copy_from(&self.pos.lo);
+        for d in 0..3 {
+            let (vh, vl, sv) = (&self.vel.hi.c[d], &self.vel.lo.c[d], &mut cur.v.c[d]);
+            sv.iter_mut().zip(vh.iter().zip(vl)).for_each(|(s, (&h, &l))| *s = h + l);
+        }
     }
 
     fn step(&mut self, center: Option<([f64; 3], f64)>) {
-        if center.is_some() && self.response == Response::RaySphere {
-            self.prev.hi.copy_from(&self.pos.hi);
-            self.prev.lo.copy_from(&self.pos.lo);
-        }
+        let sphere = center.map(|(center, big_r)| SphereStep { center, big_r, response: self.response });
         match self.scene.solver.integrator {
-            Integrator::Rk4 => self.rk4_step(),
-            Integrator::SymplecticEuler => self.symplectic_euler_step(),
-            Integrator::Verlet => self.verlet_step(),
-        }
-        if let Some((c, big_r)) = center {
-            self.collide_sphere(c, big_r);
+            Integrator::Rk4 => {
+                self.difference_high_parts();
+                self.rk4_step(sphere);
+            }
+            Integrator::SymplecticEuler => {
+                self.difference_high_parts();
+                self.sweep(Update::Euler { dt: self.dt }, sphere);
+            }
+            Integrator::Verlet => self.verlet_step(sphere),
         }
         self.steps += 1;
-    }
-}
-
-/// RK4 stages 1-3: add `w k` to the sums and form the next stage's input
-/// `(lo + h k_x, v + h k_v)`, the offset kept in the low part.
-#[inline(never)]
-fn rk4_next_stage<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, h: T) {
-    let n = a[0].len();
-    for d in 0..3 {
-        let (ka, pl, vh, vl) = (&a[d][..n], &v.pos_lo[d][..n], &v.vel_hi[d][..n], &v.vel_lo[d][..n]);
-        let (sx, sv, sl, kx) =
-            (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n], &mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
-        for q in 0..n {
-            sx[q] = sx[q] + w * kx[q];
-            sv[q] = sv[q] + w * ka[q];
-            sl[q] = pl[q] + h * kx[q];
-            kx[q] = vh[q] + (vl[q] + h * ka[q]);
-        }
-    }
-}
-
-/// RK4 stage 4: `x += dt/6 (k1 + 2 k2 + 2 k3 + k4)` and the same for `v`, by two-sum.
-#[inline(never)]
-fn rk4_finish<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], w: T, sixth: T) {
-    let n = a[0].len();
-    for d in 0..3 {
-        let (ka, kx) = (&a[d][..n], &v.stage_v[d][..n]);
-        let (ph, pl, vh, vl) =
-            (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
-        let (sx, sv) = (&mut v.sum_x[d][..n], &mut v.sum_v[d][..n]);
-        for q in 0..n {
-            let (h, l) = two_sum(ph[q], pl[q] + sixth * (sx[q] + w * kx[q]));
-            ph[q] = h;
-            pl[q] = l;
-            let (h, l) = two_sum(vh[q], vl[q] + sixth * (sv[q] + w * ka[q]));
-            vh[q] = h;
-            vl[q] = l;
-            sx[q] = T::zero();
-            sv[q] = T::zero();
-        }
-    }
-}
-
-/// `v += kick a; x += drift v`, by two-sum; with `stage`, the next force
-/// evaluation's input becomes `(x, v + kick a)`.
-#[inline(never)]
-fn kick_drift<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T, drift: T, stage: bool) {
-    let n = a[0].len();
-    for d in 0..3 {
-        let ka = &a[d][..n];
-        let (ph, pl, vh, vl) =
-            (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n], &mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
-        let (sl, sv) = (&mut v.stage_lo[d][..n], &mut v.stage_v[d][..n]);
-        for q in 0..n {
-            let (h, l) = two_sum(vh[q], vl[q] + kick * ka[q]);
-            vh[q] = h;
-            vl[q] = l;
-            let (h2, l2) = two_sum(ph[q], pl[q] + drift * (h + l));
-            ph[q] = h2;
-            pl[q] = l2;
-            if stage {
-                sl[q] = l2;
-                // Predicted end-of-step velocity, so damping stays second order.
-                sv[q] = (h + l) + kick * ka[q];
-            }
-        }
-    }
-}
-
-/// `v += kick a`, by two-sum.
-#[inline(never)]
-fn kick<T: Real>(v: UpdateView<'_, T>, a: [&[T]; 3], kick: T) {
-    let n = a[0].len();
-    for d in 0..3 {
-        let ka = &a[d][..n];
-        let (vh, vl) = (&mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
-        for q in 0..n {
-            let (h, l) = two_sum(vh[q], vl[q] + kick * ka[q]);
-            vh[q] = h;
-            vl[q] = l;
-        }
-    }
-}
-
-/// Points per block of the collision pre-test.
-const BLOCK: usize = 16;
-
-/// `collide_sphere` for one chunk: a branch-free pre-test per block of points
-/// in `T` (with a margin), then detection and response in f64 for the few
-/// points near the surface. The contact decides, point by point, whether a
-/// trajectory is bent: doing it in f64 keeps an f32 run's contacts those of
-/// the f64 reference, where f32 rounding (1.5e-8 m at r = 0.3) would flip them.
-#[inline(never)]
-fn collide_chunk<T: Real>(
-    v: CollideView<'_, T>,
-    prev: [[&[T]; 3]; 2],
-    free: &[T],
-    c: [f64; 3],
-    big_r: f64,
-    response: Response,
-) {
-    let (p0, len) = (v.start, v.len());
-    let CollideView { pos_hi, pos_lo, vel_hi, vel_lo, .. } = v;
-    let ct = c.map(T::of);
-    let margin = T::of(big_r * big_r * (1.0 + 1e-5));
-    let rel64 = |hi: [&[T]; 3], lo: [&[T]; 3], i: usize| {
-        V3::new(
-            (hi[0][i].f64() - c[0]) + lo[0][i].f64(),
-            (hi[1][i].f64() - c[1]) + lo[1][i].f64(),
-            (hi[2][i].f64() - c[2]) + lo[2][i].f64(),
-        )
-    };
-    let split = |x: f64| {
-        let h = T::of(x);
-        (h, T::of(x - h.f64()))
-    };
-    for b0 in (0..len).step_by(BLOCK) {
-        let b1 = (b0 + BLOCK).min(len);
-        let (hx, hy, hz) = (&pos_hi[0][b0..b1], &pos_hi[1][b0..b1], &pos_hi[2][b0..b1]);
-        let (lx, ly, lz) = (&pos_lo[0][b0..b1], &pos_lo[1][b0..b1], &pos_lo[2][b0..b1]);
-        let mut near = 0u32;
-        for q in 0..b1 - b0 {
-            let (x, y, z) = ((hx[q] - ct[0]) + lx[q], (hy[q] - ct[1]) + ly[q], (hz[q] - ct[2]) + lz[q]);
-            near += u32::from(x * x + y * y + z * z < margin);
-        }
-        if near == 0 {
-            continue;
-        }
-        for q in b0..b1 {
-            let g = p0 + q;
-            if free[g] == T::zero() {
-                continue;
-            }
-            let p = rel64([&*pos_hi[0], &*pos_hi[1], &*pos_hi[2]], [&*pos_lo[0], &*pos_lo[1], &*pos_lo[2]], q);
-            let vel = V3::new(
-                vel_hi[0][q].f64() + vel_lo[0][q].f64(),
-                vel_hi[1][q].f64() + vel_lo[1][q].f64(),
-                vel_hi[2][q].f64() + vel_lo[2][q].f64(),
-            );
-            let Some(contact) = respond(response, rel64(prev[0], prev[1], g), p, vel, big_r) else {
-                continue;
-            };
-            if let Some(m) = contact.moved_to {
-                for (d, md) in [m.x, m.y, m.z].into_iter().enumerate() {
-                    (pos_hi[d][q], pos_lo[d][q]) = split(c[d] + md);
-                }
-            }
-            for (d, vd) in [contact.velocity.x, contact.velocity.y, contact.velocity.z].into_iter().enumerate() {
-                (vel_hi[d][q], vel_lo[d][q]) = split(vd);
-            }
-        }
     }
 }
 
@@ -415,7 +363,7 @@ impl<T: Real> Solver for CpuSolver<T> {
             precision: if T::NAME == "f64" { Precision::F64 } else { Precision::F32 },
             integrator: self.scene.solver.integrator,
             response: self.response,
-            threads: if self.grid.parallel { rayon::current_num_threads() } else { 1 },
+            threads: self.threads,
             device: cpu_name(),
         }
     }
@@ -493,10 +441,10 @@ impl<T: Real> Solver for CpuSolver<T> {
     fn reset(&mut self) {
         self.pos = Compensated::from_f64(&self.fabric.rest_positions);
         self.vel = Compensated::from_f64(&vec![[0.0; 3]; self.fabric.points()]);
-        for s in [&mut self.sum_x, &mut self.sum_v, &mut self.accel, &mut self.stage_lo, &mut self.stage_v] {
+        for s in [&mut self.sum_x, &mut self.sum_v, &mut self.accel] {
             s.fill_zero();
         }
-        self.family_force.iter_mut().for_each(Soa::fill_zero);
+        self.load_state_stage();
         self.sphere = self.sphere_start.clone();
         self.verlet_accel_valid = false;
         self.frame = 0;
