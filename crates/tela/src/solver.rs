@@ -58,8 +58,13 @@ pub trait Solver {
     fn frame(&self) -> u64;
     /// Simulated time in s.
     fn time_s(&self) -> f64;
-    /// Advances one frame: `substeps` steps, collision after each.
+    /// Advances one frame: `substeps` steps, collision after each. A device
+    /// backend may return once the work is submitted: see [`Solver::finish`].
     fn step_frame(&mut self) -> Result<(), SolverError>;
+    /// Waits until every submitted frame has run (for timing); a no-op on the CPU.
+    fn finish(&mut self) -> Result<(), SolverError> {
+        Ok(())
+    }
     /// SPEC §6 figures of the current state.
     fn metrics(&mut self) -> Result<FrameMetrics, SolverError>;
     fn positions(&mut self) -> Result<Vec<[f64; 3]>, SolverError>;

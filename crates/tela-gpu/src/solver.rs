@@ -1,0 +1,742 @@
+//! [`GpuSolver`]: the `tela::Solver` on wgpu compute shaders.
+//!
+//! Set-up (once, in [`GpuSolver::with_context`]): buffers, the bind group
+//! layout, one bind group, and the pipelines of the scene's integrator. A frame
+//! (in `step_frame`):
+//! 1. Writes the frame's [`Params`] (the sphere's start and end centres; each
+//!    substep's centre is interpolated in the shader).
+//! 2. Encodes every substep into one compute pass and submits it once:
+//!    per-stage, `substeps x (4 rk4_stage + rk4_finish)` dispatches for RK4;
+//!    fused, one `fused_small_cloth` dispatch per chunk of substeps.
+//! 3. Reads nothing back. `metrics` runs the reduction and reads one record per
+//!    workgroup; `positions` / `velocities` copy the state out on demand.
+
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+
+use tela::collide::SphereTrack;
+use tela::cpu::sphere_track;
+use tela::{Fabric, FrameMetrics, Integrator, Precision, Response, Scene, Solver, SolverError, SolverInfo};
+
+use crate::context::{GpuContext, LimitsUsed};
+use crate::error::GpuError;
+use crate::layout::{split3, FamilyGpu, MetricsPartial, Params, Step, MAX_FAMILIES, POINT_BYTES, WORK_REGIONS};
+use crate::shaders::module_source;
+
+/// Cloths up to this many points take the fused path when [`KernelPath::Auto`]
+/// chooses (16 points per invocation of the single workgroup).
+pub const FUSED_MAX_POINTS: usize = 4096;
+/// Point-steps per fused dispatch at the most, so one dispatch stays short
+/// (GPU watchdogs; lavapipe runs a workgroup on one CPU thread).
+pub const FUSED_POINT_STEPS_PER_DISPATCH: usize = 1 << 20;
+/// Workgroup edge of every per-point kernel (`@workgroup_size(16, 16, 1)`).
+pub const GROUP: u32 = 16;
+
+/// Which kernels step the cloth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum KernelPath {
+    /// Fused when the cloth has at most [`FUSED_MAX_POINTS`] points, the device
+    /// allows a 16 x 16 workgroup and is not a CPU device; per-stage otherwise
+    /// (default). On lavapipe (a CPU device) per-stage measured faster: 185 vs
+    /// 126 RK4 steps/s at 32 x 32, because a fused workgroup runs on one CPU
+    /// thread. On GPUs the fused path saves ~2,000 dispatches per paper frame.
+    #[default]
+    Auto,
+    /// One invocation per point, one dispatch per phase of each substep.
+    PerStage,
+    /// The whole cloth in one workgroup, many substeps per dispatch (falls back
+    /// to per-stage where the device's limits do not allow it).
+    FusedSmallCloth,
+}
+
+impl std::str::FromStr for KernelPath {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "per-stage" => Ok(Self::PerStage),
+            "fused" | "fused-small-cloth" => Ok(Self::FusedSmallCloth),
+            _ => Err(format!("unknown kernel path `{s}`: use auto, per-stage or fused")),
+        }
+    }
+}
+
+/// Tunables of the GPU backend.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GpuOptions {
+    /// Kernel path (default: [`KernelPath::Auto`]).
+    pub path: KernelPath,
+}
+
+struct Pipelines {
+    /// RK4 stages 0..3 (override constant STAGE).
+    rk4_stage: Vec<wgpu::ComputePipeline>,
+    rk4_finish: Option<wgpu::ComputePipeline>,
+    accumulate_spring_forces: wgpu::ComputePipeline,
+    symplectic_euler: Option<wgpu::ComputePipeline>,
+    verlet_drift: Option<wgpu::ComputePipeline>,
+    verlet_accumulate_spring_forces: Option<wgpu::ComputePipeline>,
+    verlet_kick: Option<wgpu::ComputePipeline>,
+    fused: Option<wgpu::ComputePipeline>,
+    metrics: wgpu::ComputePipeline,
+}
+
+struct Buffers {
+    params: wgpu::Buffer,
+    steps: wgpu::Buffer,
+    pos_hi: wgpu::Buffer,
+    pos_lo: wgpu::Buffer,
+    vel: wgpu::Buffer,
+    work: wgpu::Buffer,
+    partials: wgpu::Buffer,
+    readback: wgpu::Buffer,
+}
+
+/// The cloth on the GPU. See the module docs for what a frame does.
+///
+/// For a renderer: [`GpuSolver::position_buffers`] are `array<vec4<f32>>` of
+/// `nx * ny` points in row-major order (`p = j * nx + i`), `xyz` the high and
+/// low parts of the position in m (draw `hi`, or `hi + lo`), `w` of the high
+/// buffer the inverse mass (0 = pinned). They carry `STORAGE | VERTEX |
+/// COPY_SRC` usage and stay the same buffers for the solver's lifetime; use
+/// [`GpuSolver::device`] and [`GpuSolver::queue`] to draw from them without a copy.
+pub struct GpuSolver {
+    scene: Scene,
+    fabric: Fabric,
+    response: Response,
+    ctx: GpuContext,
+    limits: LimitsUsed,
+    buffers: Buffers,
+    bind_group: wgpu::BindGroup,
+    pipelines: Pipelines,
+    path: KernelPath,
+    fused_chunk: u32,
+    step_stride: u64,
+    groups: (u32, u32),
+    params: Params,
+    sphere: Option<SphereTrack>,
+    sphere_start: Option<SphereTrack>,
+    /// Verlet: the acceleration of the current state is in `work`.
+    accel_valid: bool,
+    frame: u64,
+    steps: u64,
+    /// The first device loss or uncaptured error, if any.
+    failure: Arc<Mutex<Option<String>>>,
+}
+
+fn storage_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: false },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn uniform_entry(binding: u32, dynamic: bool, size: u64) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: wgpu::BufferSize::new(size),
+        },
+        count: None,
+    }
+}
+
+impl GpuSolver {
+    /// Opens the default device ([`GpuContext::request`]) and builds the solver.
+    pub fn new(scene: &Scene) -> Result<GpuSolver, GpuError> {
+        Self::with_context(scene, GpuContext::request()?, GpuOptions::default())
+    }
+
+    /// Builds the solver on `ctx`'s device (injected, as in wgpu's examples).
+    pub fn with_context(scene: &Scene, ctx: GpuContext, options: GpuOptions) -> Result<GpuSolver, GpuError> {
+        let fabric = Fabric::from_scene(scene);
+        let n = fabric.points();
+        let (nx, ny) = (fabric.nx as u32, fabric.ny as u32);
+        let device = &ctx.device;
+        let limits = LimitsUsed::of(&device.limits());
+        let adapter = ctx.info.name.clone();
+
+        let work_bytes = WORK_REGIONS * n as u64 * POINT_BYTES;
+        if work_bytes > limits.max_storage_buffer_binding_size || work_bytes > limits.max_buffer_size {
+            return Err(GpuError::TooLarge {
+                what: "a scratch storage buffer",
+                needed: work_bytes,
+                limit: limits.max_storage_buffer_binding_size.min(limits.max_buffer_size),
+                adapter,
+            });
+        }
+        let groups = (nx.div_ceil(GROUP), ny.div_ceil(GROUP));
+        if groups.0.max(groups.1) > limits.max_compute_workgroups_per_dimension {
+            return Err(GpuError::TooLarge {
+                what: "workgroups along one axis",
+                needed: groups.0.max(groups.1) as u64,
+                limit: limits.max_compute_workgroups_per_dimension as u64,
+                adapter,
+            });
+        }
+        if fabric.families.len() > MAX_FAMILIES {
+            return Err(GpuError::Setup {
+                what: "spring families".into(),
+                message: format!("{} families, the kernels hold {MAX_FAMILIES}", fabric.families.len()),
+            });
+        }
+
+        let failure: Arc<Mutex<Option<String>>> = Arc::new(Mutex::new(None));
+        {
+            let f = failure.clone();
+            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| record(&f, e.to_string())));
+            let f = failure.clone();
+            device.set_device_lost_callback(move |reason, message| {
+                record(&f, format!("device lost ({reason:?}): {message}"))
+            });
+        }
+
+        let path = match options.path {
+            KernelPath::PerStage => KernelPath::PerStage,
+            KernelPath::FusedSmallCloth if limits.fused_supported() => KernelPath::FusedSmallCloth,
+            KernelPath::Auto
+                if limits.fused_supported()
+                    && n <= FUSED_MAX_POINTS
+                    && ctx.info.device_type != wgpu::DeviceType::Cpu =>
+            {
+                KernelPath::FusedSmallCloth
+            }
+            _ => KernelPath::PerStage,
+        };
+        let substeps = scene.substeps();
+        let fused_chunk = (FUSED_POINT_STEPS_PER_DISPATCH / n).clamp(1, substeps as usize) as u32;
+        let step_stride = (limits.min_uniform_buffer_offset_alignment as u64).max(std::mem::size_of::<Step>() as u64);
+
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let usage_state = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let point_bytes = n as u64 * POINT_BYTES;
+        let partial_count = (groups.0 * groups.1) as u64;
+        let partial_bytes = partial_count * std::mem::size_of::<MetricsPartial>() as u64;
+        let buffers = Buffers {
+            params: buffer(
+                "params",
+                std::mem::size_of::<Params>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            steps: buffer(
+                "steps",
+                substeps as u64 * step_stride,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
+            pos_hi: buffer("pos_hi", point_bytes, usage_state | wgpu::BufferUsages::VERTEX),
+            pos_lo: buffer("pos_lo", point_bytes, usage_state | wgpu::BufferUsages::VERTEX),
+            vel: buffer("vel", 2 * point_bytes, usage_state),
+            work: buffer("work", work_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST),
+            partials: buffer(
+                "metrics partials",
+                partial_bytes,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            readback: buffer(
+                "readback",
+                (2 * point_bytes).max(partial_bytes),
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+        };
+        let mut steps_data = vec![0u8; (substeps as u64 * step_stride) as usize];
+        for s in 1..=substeps {
+            let at = ((s - 1) as u64 * step_stride) as usize;
+            let step = Step { s, _pad: [0; 3] };
+            steps_data[at..at + std::mem::size_of::<Step>()].copy_from_slice(bytemuck::bytes_of(&step));
+        }
+        ctx.queue.write_buffer(&buffers.steps, 0, &steps_data);
+
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tela cloth"),
+            entries: &[
+                uniform_entry(0, false, std::mem::size_of::<Params>() as u64),
+                uniform_entry(1, true, std::mem::size_of::<Step>() as u64),
+                storage_entry(2),
+                storage_entry(3),
+                storage_entry(4),
+                storage_entry(5),
+                storage_entry(6),
+            ],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tela cloth"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: buffers.params.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &buffers.steps,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<Step>() as u64),
+                    }),
+                },
+                wgpu::BindGroupEntry { binding: 2, resource: buffers.pos_hi.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: buffers.pos_lo.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: buffers.vel.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: buffers.work.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 6, resource: buffers.partials.as_entire_binding() },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("tela cloth"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let module = |name: &str| -> Result<wgpu::ShaderModule, GpuError> {
+            let source = module_source(name).ok_or_else(|| GpuError::Setup {
+                what: format!("shader module {name}"),
+                message: "unknown module".into(),
+            })?;
+            Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            }))
+        };
+        let per_stage = module("per_stage")?;
+        let metrics_module = module("metrics")?;
+        let pipeline = |m: &wgpu::ShaderModule, entry: &str, constants: &[(&str, f64)]| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: m,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    zero_initialize_workgroup_memory: false,
+                },
+                cache: None,
+            })
+        };
+        let integrator = scene.solver.integrator;
+        let fused_code = match integrator {
+            Integrator::Rk4 => 0.0,
+            Integrator::SymplecticEuler => 1.0,
+            Integrator::Verlet => 2.0,
+        };
+        let per_stage_needed = path == KernelPath::PerStage;
+        let pipelines = Pipelines {
+            rk4_stage: if per_stage_needed && integrator == Integrator::Rk4 {
+                (0..4).map(|k| pipeline(&per_stage, "rk4_stage", &[("STAGE", k as f64)])).collect()
+            } else {
+                Vec::new()
+            },
+            rk4_finish: (per_stage_needed && integrator == Integrator::Rk4)
+                .then(|| pipeline(&per_stage, "rk4_finish", &[])),
+            accumulate_spring_forces: pipeline(&per_stage, "accumulate_spring_forces", &[]),
+            symplectic_euler: (per_stage_needed && integrator == Integrator::SymplecticEuler)
+                .then(|| pipeline(&per_stage, "symplectic_euler", &[])),
+            verlet_drift: (per_stage_needed && integrator == Integrator::Verlet)
+                .then(|| pipeline(&per_stage, "verlet_drift", &[])),
+            verlet_accumulate_spring_forces: (per_stage_needed && integrator == Integrator::Verlet)
+                .then(|| pipeline(&per_stage, "verlet_accumulate_spring_forces", &[])),
+            verlet_kick: (per_stage_needed && integrator == Integrator::Verlet)
+                .then(|| pipeline(&per_stage, "verlet_kick", &[])),
+            fused: if path == KernelPath::FusedSmallCloth {
+                let fused_module = module("fused_small_cloth")?;
+                Some(pipeline(&fused_module, "fused_small_cloth", &[("INTEGRATOR", fused_code)]))
+            } else {
+                None
+            },
+            metrics: pipeline(&metrics_module, "metrics_reduce", &[]),
+        };
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(GpuError::TooLarge {
+                what: "buffers",
+                needed: work_bytes + 4 * point_bytes,
+                limit: 0,
+                adapter: format!("{} (out of memory: {e})", ctx.info.name),
+            });
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Setup { what: "buffers, shaders or pipelines".into(), message: e.to_string() });
+        }
+
+        let mut params = Params {
+            nx,
+            ny,
+            n: n as u32,
+            families: fabric.families.len() as u32,
+            dt: scene.solver.dt_s as f32,
+            half_dt: (scene.solver.dt_s as f32) * 0.5,
+            sixth_dt: (scene.solver.dt_s as f32) / 6.0,
+            substeps,
+            gravity: scene.solver.gravity_m_s2.map(|g| g as f32),
+            point_mass: fabric.point_mass as f32,
+            fused_chunk,
+            one: 1.0,
+            ..Params::default()
+        };
+        for (slot, f) in params.family.iter_mut().zip(&fabric.families) {
+            *slot = FamilyGpu {
+                k: f.k as f32,
+                c: f.c as f32,
+                rest: f.rest_m as f32,
+                di: f.di,
+                dj: f.dj as i32,
+                ..FamilyGpu::default()
+            };
+        }
+        let sphere = sphere_track(scene, &fabric);
+        let mut solver = GpuSolver {
+            response: scene.collision.response,
+            scene: scene.clone(),
+            limits,
+            buffers,
+            bind_group,
+            pipelines,
+            path,
+            fused_chunk,
+            step_stride,
+            groups,
+            params,
+            sphere_start: sphere.clone(),
+            sphere,
+            accel_valid: false,
+            frame: 0,
+            steps: 0,
+            failure,
+            fabric,
+            ctx,
+        };
+        solver.reset();
+        Ok(solver)
+    }
+
+    /// The path the solver runs (never `Auto`).
+    pub fn kernel_path(&self) -> KernelPath {
+        self.path
+    }
+
+    /// Substeps per dispatch on the fused path.
+    pub fn fused_chunk(&self) -> u32 {
+        self.fused_chunk
+    }
+
+    /// The limits the solver was built against.
+    pub fn limits(&self) -> &LimitsUsed {
+        &self.limits
+    }
+
+    /// The position buffers `(hi, lo)`, for drawing without a copy (see the type's docs).
+    pub fn position_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
+        (&self.buffers.pos_hi, &self.buffers.pos_lo)
+    }
+
+    pub fn device(&self) -> &wgpu::Device {
+        &self.ctx.device
+    }
+
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.ctx.queue
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// Blocks until every submitted frame has run (for timing).
+    pub fn wait_idle(&self) -> Result<(), SolverError> {
+        self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| self.lost(e.to_string()))?;
+        self.check()
+    }
+
+    fn lost(&self, message: String) -> SolverError {
+        SolverError::DeviceLost { frame: self.frame, message }
+    }
+
+    /// The recorded device loss or GPU error, as an error.
+    fn check(&self) -> Result<(), SolverError> {
+        let failure = self.failure.lock().map(|f| f.clone()).unwrap_or_else(|p| p.into_inner().clone());
+        match failure {
+            Some(message) => Err(self.lost(message)),
+            None => Ok(()),
+        }
+    }
+
+    fn write_params(&mut self, start: Option<[f64; 3]>, end: Option<[f64; 3]>) {
+        let p = &mut self.params;
+        p.response = match self.response {
+            Response::Reflect => 0,
+            Response::RaySphere => 1,
+        };
+        if let (Some(track), Some(start), Some(end)) = (&self.sphere, start, end) {
+            p.has_sphere = 1;
+            (p.sphere_start_hi, p.sphere_start_lo) = split3(start);
+            p.sphere_delta = std::array::from_fn(|k| (end[k] - start[k]) as f32);
+            p.collision_radius = track.collision_radius() as f32;
+            p.radius = track.radius as f32;
+            (p.metrics_center_hi, p.metrics_center_lo) = split3(track.center);
+        } else {
+            p.has_sphere = 0;
+        }
+        self.ctx.queue.write_buffer(&self.buffers.params, 0, bytemuck::bytes_of(&self.params));
+    }
+
+    fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, pipeline: &wgpu::ComputePipeline, s: u32) {
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[((s.max(1) - 1) as u64 * self.step_stride) as u32]);
+        pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
+    }
+
+    fn encode_frame(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let substeps = self.scene.substeps();
+        let p = &self.pipelines;
+        let integrator = self.scene.solver.integrator;
+        if integrator == Integrator::Verlet && !self.accel_valid {
+            self.dispatch(pass, &p.accumulate_spring_forces, 1);
+        }
+        if let Some(fused) = &p.fused {
+            let mut s = 1;
+            while s <= substeps {
+                pass.set_pipeline(fused);
+                pass.set_bind_group(0, &self.bind_group, &[((s - 1) as u64 * self.step_stride) as u32]);
+                pass.dispatch_workgroups(1, 1, 1);
+                s += self.fused_chunk;
+            }
+            return;
+        }
+        for s in 1..=substeps {
+            match integrator {
+                Integrator::Rk4 => {
+                    for stage in &p.rk4_stage {
+                        self.dispatch(pass, stage, s);
+                    }
+                    if let Some(finish) = &p.rk4_finish {
+                        self.dispatch(pass, finish, s);
+                    }
+                }
+                Integrator::SymplecticEuler => {
+                    self.dispatch(pass, &p.accumulate_spring_forces, s);
+                    if let Some(k) = &p.symplectic_euler {
+                        self.dispatch(pass, k, s);
+                    }
+                }
+                Integrator::Verlet => {
+                    if let (Some(drift), Some(forces), Some(kick)) =
+                        (&p.verlet_drift, &p.verlet_accumulate_spring_forces, &p.verlet_kick)
+                    {
+                        self.dispatch(pass, drift, s);
+                        self.dispatch(pass, forces, s);
+                        self.dispatch(pass, kick, s);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Submits `encoder` (which has filled the first `bytes` of the readback
+    /// buffer), waits, and returns those bytes.
+    fn submit_and_map(&self, encoder: wgpu::CommandEncoder, bytes: u64) -> Result<Vec<u8>, SolverError> {
+        self.check()?;
+        self.ctx.queue.submit([encoder.finish()]);
+        let slice = self.buffers.readback.slice(0..bytes);
+        let (tx, rx) = mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            // The receiver waits below; a send can only fail once it has gone.
+            let _ = tx.send(r);
+        });
+        self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| self.lost(e.to_string()))?;
+        let mapped = match rx.recv() {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(self.lost(format!("mapping the readback failed: {e}"))),
+            Err(_) => Err(self.lost("the readback was never mapped".into())),
+        };
+        if let Err(e) = mapped {
+            self.check()?;
+            return Err(e);
+        }
+        let out = match slice.get_mapped_range() {
+            Ok(view) => view.to_vec(),
+            Err(e) => return Err(self.lost(format!("reading the mapped readback failed: {e}"))),
+        };
+        self.buffers.readback.unmap();
+        self.check()?;
+        Ok(out)
+    }
+
+    fn encoder(&self) -> wgpu::CommandEncoder {
+        self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("tela") })
+    }
+
+    /// Reads region `hi.1` of `hi.0` and region `lo.1` of `lo.0` (n points
+    /// each) and sums them in f64.
+    fn read_pairs(&self, hi: (&wgpu::Buffer, u64), lo: (&wgpu::Buffer, u64)) -> Result<Vec<[f64; 3]>, SolverError> {
+        let n = self.fabric.points();
+        let bytes = n as u64 * POINT_BYTES;
+        let mut encoder = self.encoder();
+        encoder.copy_buffer_to_buffer(hi.0, hi.1 * bytes, &self.buffers.readback, 0, bytes);
+        encoder.copy_buffer_to_buffer(lo.0, lo.1 * bytes, &self.buffers.readback, bytes, bytes);
+        let raw = self.submit_and_map(encoder, 2 * bytes)?;
+        let f: &[f32] = bytemuck::cast_slice(&raw);
+        Ok((0..n).map(|p| std::array::from_fn(|d| f[4 * p + d] as f64 + f[4 * (n + p) + d] as f64)).collect())
+    }
+}
+
+fn record(failure: &Mutex<Option<String>>, message: String) {
+    let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
+    if f.is_none() {
+        *f = Some(message);
+    }
+}
+
+impl Solver for GpuSolver {
+    fn info(&self) -> SolverInfo {
+        SolverInfo {
+            backend: "gpu".into(),
+            precision: Precision::F32,
+            integrator: self.scene.solver.integrator,
+            response: self.response,
+            threads: match self.path {
+                KernelPath::FusedSmallCloth => 256,
+                _ => self.fabric.points(),
+            },
+            device: format!(
+                "{} [{}]",
+                self.ctx.describe(),
+                match self.path {
+                    KernelPath::FusedSmallCloth => "fused-small-cloth",
+                    _ => "per-stage",
+                }
+            ),
+        }
+    }
+    fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    fn fabric(&self) -> &Fabric {
+        &self.fabric
+    }
+    fn frame(&self) -> u64 {
+        self.frame
+    }
+    fn time_s(&self) -> f64 {
+        self.steps as f64 * self.scene.solver.dt_s
+    }
+
+    fn step_frame(&mut self) -> Result<(), SolverError> {
+        self.check()?;
+        let start = self.sphere.as_ref().map(|t| t.center);
+        let end = self.sphere.as_ref().map(|t| t.frame_end());
+        self.write_params(start, end);
+        let mut encoder = self.encoder();
+        {
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("frame"), timestamp_writes: None });
+            self.encode_frame(&mut pass);
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        // Frees finished work without waiting for this frame.
+        self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| self.lost(e.to_string()))?;
+        if let Some(t) = &mut self.sphere {
+            t.finish_frame();
+        }
+        self.accel_valid = true;
+        self.frame += 1;
+        self.steps += self.scene.substeps() as u64;
+        self.check()
+    }
+
+    fn finish(&mut self) -> Result<(), SolverError> {
+        self.wait_idle()
+    }
+
+    fn metrics(&mut self) -> Result<FrameMetrics, SolverError> {
+        let c = self.sphere.as_ref().map(|t| t.center);
+        self.write_params(c, c);
+        let mut encoder = self.encoder();
+        {
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("metrics"), timestamp_writes: None });
+            self.dispatch(&mut pass, &self.pipelines.metrics, 1);
+        }
+        let bytes = (self.groups.0 * self.groups.1) as u64 * std::mem::size_of::<MetricsPartial>() as u64;
+        encoder.copy_buffer_to_buffer(&self.buffers.partials, 0, &self.buffers.readback, 0, bytes);
+        let raw = self.submit_and_map(encoder, bytes)?;
+        let parts: &[MetricsPartial] = bytemuck::cast_slice(&raw);
+        let mut m = FrameMetrics {
+            frame: self.frame,
+            time_s: self.time_s(),
+            max_strain: f64::NEG_INFINITY,
+            ..Default::default()
+        };
+        let mut non_finite = 0u64;
+        let mut elastic = 0.0;
+        let mut gravitational = 0.0;
+        for q in parts {
+            m.max_point_depth_m = m.max_point_depth_m.max(q.max_point_depth as f64);
+            m.max_face_depth_m = m.max_face_depth_m.max(q.max_face_depth as f64);
+            m.points_inside += q.points_inside as u64;
+            m.kinetic_j += q.kinetic as f64;
+            gravitational += q.gravitational as f64;
+            elastic += q.elastic as f64;
+            m.max_strain = m.max_strain.max(q.max_strain as f64);
+            non_finite += q.non_finite as u64;
+        }
+        m.potential_j = gravitational + elastic;
+        m.finite = non_finite == 0;
+        Ok(m)
+    }
+
+    fn positions(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {
+        let (hi, lo) = (&self.buffers.pos_hi, &self.buffers.pos_lo);
+        self.read_pairs((hi, 0), (lo, 0))
+    }
+
+    fn velocities(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {
+        let v = &self.buffers.vel;
+        self.read_pairs((v, 0), (v, 1))
+    }
+
+    fn sphere(&self) -> Option<SphereTrack> {
+        self.sphere.clone()
+    }
+
+    fn set_response(&mut self, response: Response) {
+        self.response = response;
+    }
+
+    fn set_sphere_center(&mut self, center: [f64; 3]) {
+        if let Some(t) = &mut self.sphere {
+            t.set_center(center);
+        }
+    }
+
+    fn reset(&mut self) {
+        let (hi, lo): (Vec<[f32; 4]>, Vec<[f32; 4]>) = self
+            .fabric
+            .rest_positions
+            .iter()
+            .zip(&self.fabric.inv_mass)
+            .map(|(p, &w)| {
+                let (h, l) = split3(*p);
+                ([h[0], h[1], h[2], w as f32], [l[0], l[1], l[2], 0.0])
+            })
+            .unzip();
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.buffers.pos_hi, 0, bytemuck::cast_slice(&hi));
+        q.write_buffer(&self.buffers.pos_lo, 0, bytemuck::cast_slice(&lo));
+        let mut encoder = self.encoder();
+        encoder.clear_buffer(&self.buffers.vel, 0, None);
+        encoder.clear_buffer(&self.buffers.work, 0, None);
+        q.submit([encoder.finish()]);
+        self.sphere = self.sphere_start.clone();
+        self.accel_valid = false;
+        self.frame = 0;
+        self.steps = 0;
+    }
+}

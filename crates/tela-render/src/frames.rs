@@ -1,0 +1,71 @@
+//! Pictures of chosen frames of a run, simulated once in order.
+
+use image::RgbaImage;
+use tela::Solver;
+
+use crate::camera::{Camera, View};
+use crate::error::RenderError;
+use crate::renderer::Renderer;
+use crate::snapshot::{scene_bounds, Snapshot};
+
+/// One picture of [`render_frames`].
+#[derive(Debug, Clone)]
+pub struct RenderedFrame {
+    /// Frames completed when the picture was taken (0 = the starting state).
+    pub frame: u64,
+    pub view: View,
+    pub image: RgbaImage,
+}
+
+/// Simulates `solver` up to each of `frames` and draws each from each of `views`
+/// on a new headless renderer of `size` (width, height) pixels.
+/// See [`Renderer::render_frames`].
+pub fn render_frames(
+    solver: &mut dyn Solver,
+    frames: &[u64],
+    views: &[View],
+    size: (u32, u32),
+) -> Result<Vec<RenderedFrame>, RenderError> {
+    Renderer::headless(size.0, size.1)?.render_frames(solver, frames, views)
+}
+
+impl Renderer {
+    /// Simulates `solver` up to each of `frames` and draws each from each of `views`.
+    ///
+    /// 1. The frames are sorted and de-duplicated; if the first is behind the
+    ///    solver's current frame, the solver is reset once, otherwise it goes on from where it is.
+    /// 2. The solver steps forward frame by frame, once in all: never from
+    ///    scratch per picture. Each wanted frame is drawn as it is reached.
+    /// 3. Every picture of the run uses the same cameras, framed on the scene's
+    ///    rest box, sphere and ground ([`scene_bounds`]), so frames and runs with
+    ///    different responses compare side by side.
+    ///
+    /// Pictures come back in frame order, and within a frame in `views` order.
+    pub fn render_frames(
+        &mut self,
+        solver: &mut dyn Solver,
+        frames: &[u64],
+        views: &[View],
+    ) -> Result<Vec<RenderedFrame>, RenderError> {
+        let mut wanted = frames.to_vec();
+        wanted.sort_unstable();
+        wanted.dedup();
+        if wanted.first().is_some_and(|&f| f < solver.frame()) {
+            solver.reset();
+        }
+        let sphere = solver.sphere();
+        let bounds = scene_bounds(solver.fabric(), sphere.as_ref());
+        let cameras: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, self.aspect())).collect();
+        let mut out = Vec::with_capacity(wanted.len() * views.len());
+        for f in wanted {
+            while solver.frame() < f {
+                solver.step_frame()?;
+            }
+            let snap = Snapshot::from_solver(solver)?;
+            for (view, cam) in views.iter().zip(&cameras) {
+                out.push(RenderedFrame { frame: f, view: *view, image: self.render(&snap, cam)? });
+            }
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,131 @@
+//! What a picture shows: the cloth's grid and positions, and the sphere.
+
+use glam::Vec3;
+use tela::{Fabric, Solver, SphereTrack};
+
+use crate::camera::Bounds;
+use crate::error::RenderError;
+
+/// The sphere collider as drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereShape {
+    /// Centre in m.
+    pub center: [f32; 3],
+    /// True radius `r` in m (the cloth rests on `r + o`, a hair outside).
+    pub radius: f32,
+}
+
+impl From<&SphereTrack> for SphereShape {
+    fn from(s: &SphereTrack) -> Self {
+        Self { center: s.center.map(|x| x as f32), radius: s.radius as f32 }
+    }
+}
+
+/// The cloth's topology as drawn: an `nx x ny` grid of points, row-major
+/// (`p = j * nx + i`), and its triangles as indices into it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ClothMesh {
+    pub nx: usize,
+    pub ny: usize,
+    /// Counter-clockwise seen from the front (the cloth's +y side when it starts flat in xz).
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl ClothMesh {
+    /// The mesh of a fabric: two triangles per grid cell, as `Fabric::triangles` gives them.
+    pub fn from_fabric(fabric: &Fabric) -> Self {
+        Self::grid(fabric.nx, fabric.ny)
+    }
+
+    /// The mesh of an `nx x ny` grid, triangulated like [`Fabric::triangles`]:
+    /// cell corners a = (i, j), b = (i + 1, j), c = (i + 1, j + 1), d = (i, j + 1)
+    /// give the triangles [a, c, b] and [a, d, c].
+    pub fn grid(nx: usize, ny: usize) -> Self {
+        let mut triangles = Vec::with_capacity(2 * nx.saturating_sub(1) * ny.saturating_sub(1));
+        for j in 0..ny.saturating_sub(1) {
+            for i in 0..nx.saturating_sub(1) {
+                let a = (j * nx + i) as u32;
+                let (b, c, d) = (a + 1, a + nx as u32 + 1, a + nx as u32);
+                triangles.push([a, c, b]);
+                triangles.push([a, d, c]);
+            }
+        }
+        Self { nx, ny, triangles }
+    }
+
+    pub fn points(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Checks the grid size and that every index is inside it.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        if self.nx < 2 || self.ny < 2 {
+            return Err(RenderError::BadInput(format!(
+                "the cloth grid is {} x {}; it needs at least 2 x 2 points",
+                self.nx, self.ny
+            )));
+        }
+        let n = self.points() as u32;
+        if let Some(t) = self.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
+            return Err(RenderError::BadInput(format!("triangle {t:?} indexes past the {n} points of the grid")));
+        }
+        Ok(())
+    }
+}
+
+/// One moment of a scene, owned on the CPU: everything [`crate::Renderer::render`] draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    pub mesh: ClothMesh,
+    /// Point positions in m, `mesh.nx * mesh.ny` of them, row-major.
+    pub positions: Vec<[f32; 3]>,
+    pub sphere: Option<SphereShape>,
+}
+
+impl Snapshot {
+    /// The solver's current state (reads its positions back once).
+    pub fn from_solver(solver: &mut dyn Solver) -> Result<Self, RenderError> {
+        let positions = solver.positions()?;
+        let sphere = solver.sphere();
+        Ok(Self::from_fabric(solver.fabric(), &positions, sphere.as_ref()))
+    }
+
+    /// A snapshot of `fabric` at `positions` (f64, as solvers report them).
+    pub fn from_fabric(fabric: &Fabric, positions: &[[f64; 3]], sphere: Option<&SphereTrack>) -> Self {
+        Self {
+            mesh: ClothMesh::from_fabric(fabric),
+            positions: positions.iter().map(|p| p.map(|x| x as f32)).collect(),
+            sphere: sphere.map(SphereShape::from),
+        }
+    }
+
+    /// The box around the cloth and the sphere.
+    pub fn bounds(&self) -> Bounds {
+        let mut b = Bounds::of_points(&self.positions);
+        if let Some(s) = &self.sphere {
+            b.include_sphere(Vec3::from(s.center), s.radius);
+        }
+        b
+    }
+}
+
+/// The ground height for a scene: at y = 0, or just under the lowest point of
+/// `bounds` where something reaches below 0.
+pub fn ground_height(bounds: &Bounds) -> f32 {
+    if bounds.is_empty() {
+        0.0
+    } else {
+        bounds.min.y.min(0.0)
+    }
+}
+
+/// The box a whole run of a scene is framed by, so that every frame (and every
+/// response method) of a run is seen by the same camera: the cloth at rest, the
+/// sphere at its start, and the ground under them (y = 0, or lower if either reaches below it).
+pub fn scene_bounds(fabric: &Fabric, sphere: Option<&SphereTrack>) -> Bounds {
+    let rest = Snapshot::from_fabric(fabric, &fabric.rest_positions, sphere);
+    let mut b = rest.bounds();
+    let c = b.center();
+    b.include(Vec3::new(c.x, ground_height(&b), c.z));
+    b
+}

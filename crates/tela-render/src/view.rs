@@ -1,0 +1,658 @@
+//! The live viewer: a winit window that steps a solver one frame per picture.
+//!
+//! Each picture:
+//! 1. unless paused, the solver steps one frame (`substeps` steps) — the paper's
+//!    frame is one simulation frame per drawn frame;
+//! 2. the positions are read (CPU solvers: no copy beyond `positions()`), and the
+//!    renderer draws them into the window's surface;
+//! 3. every half second the window title shows the frame, the drawn frame rate
+//!    and the simulation rate (frames/s and simulated time per wall-clock second).
+//!
+//! Keys are listed in [`KEY_HELP`] (printed on `?`). With
+//! [`ViewOptions::frames`] and [`ViewOptions::screenshot`] the viewer runs that
+//! many frames, saves the window's picture as a PNG and exits: that is how it is tested.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::{Vec2, Vec3, Vec4Swizzles};
+use image::RgbaImage;
+use tela::{Response, Solver};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, ModifiersState, NamedKey};
+use winit::window::{Window, WindowId};
+
+use crate::camera::{Camera, View};
+use crate::error::RenderError;
+use crate::gpu::{new_instance, GpuContext};
+use crate::renderer::{read_texture_buffer, ClothSource, RenderOptions, Renderer};
+use crate::snapshot::{scene_bounds, ClothMesh, SphereShape};
+
+/// The viewer's keys and mouse, for `?` and `--help`.
+pub const KEY_HELP: &str = "\
+tela view: keys and mouse
+  left drag           orbit the camera around its target
+  wheel               zoom in and out
+  shift + left drag   move the sphere in the view plane
+  space               pause / run
+  n or .              single step: pause and advance one frame
+  r                   reset the simulation to frame 0
+  m                   switch the response method (reflect <-> ray-sphere)
+  b                   switch the solver backend (cpu <-> gpu), restarting at frame 0
+  1 2 3 4 5 0         views: front, back, side, top, below, default
+  ?  or h             print this help
+  q or escape         quit";
+
+/// Which solver backend the viewer asks its factory for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    #[default]
+    Cpu,
+    Gpu,
+}
+
+impl Backend {
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        }
+    }
+    /// The other backend (what `b` switches to).
+    pub fn other(self) -> Backend {
+        match self {
+            Backend::Cpu => Backend::Gpu,
+            Backend::Gpu => Backend::Cpu,
+        }
+    }
+}
+
+/// Makes a solver for a backend; an `Err` is shown to the user and the current solver kept.
+pub type SolverFactory = Box<dyn FnMut(Backend) -> Result<Box<dyn Solver>, String>>;
+
+/// What the viewer does. Make it with [`ViewOptions::new`], then change fields.
+pub struct ViewOptions {
+    /// Shown first in the window title, e.g. the scene name (default: `"tela"`).
+    pub title: String,
+    /// Makes the solver at start and on `b`.
+    pub factory: SolverFactory,
+    /// Backend asked for at start (default: cpu).
+    pub backend: Backend,
+    /// Window size in pixels (default: 1280 x 720).
+    pub size: (u32, u32),
+    /// Starting camera, framed on the scene (default: [`View::Default`]).
+    pub view: View,
+    pub render: RenderOptions,
+    /// Wait for the display's refresh (default: true; false draws as fast as it can, for measuring).
+    pub vsync: bool,
+    /// Start paused (default: false; ignored with `frames`).
+    pub start_paused: bool,
+    /// Run this many simulation frames, then exit (default: `None` = until closed).
+    pub frames: Option<u64>,
+    /// With `frames`: save the window's last picture here as a PNG (default: none).
+    pub screenshot: Option<PathBuf>,
+    /// Print the frame and simulation rates to stderr once a second (default: false).
+    pub print_stats: bool,
+}
+
+impl ViewOptions {
+    /// The defaults listed on each field, with `factory` making the solvers.
+    pub fn new(factory: SolverFactory) -> Self {
+        Self {
+            title: "tela".into(),
+            factory,
+            backend: Backend::Cpu,
+            size: (1280, 720),
+            view: View::Default,
+            render: RenderOptions::default(),
+            vsync: true,
+            start_paused: false,
+            frames: None,
+            screenshot: None,
+            print_stats: false,
+        }
+    }
+}
+
+/// What a viewer session did, returned when its window closes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewReport {
+    /// Adapter the viewer drew with.
+    pub adapter: String,
+    /// Pictures drawn.
+    pub frames_drawn: u64,
+    /// Simulation frames stepped.
+    pub sim_frames: u64,
+    /// Wall-clock time from the first picture to the last, in s.
+    pub wall_s: f64,
+    /// Pictures per second over the session.
+    pub draw_fps: f64,
+    /// Simulation frames per second over the session.
+    pub sim_frames_per_s: f64,
+    /// Mean time of one `step_frame`, in ms.
+    pub mean_step_ms: f64,
+    /// Mean time to read positions and draw one picture (to presenting it), in ms.
+    pub mean_draw_ms: f64,
+    /// Where the screenshot went, if one was taken.
+    pub screenshot: Option<PathBuf>,
+    /// True when the screenshot was copied from the window's own surface; false
+    /// when the surface cannot be copied from and the picture was drawn again offscreen.
+    pub screenshot_from_window: bool,
+}
+
+/// Opens the window and runs until it is closed (or `frames` are done).
+///
+/// Fails with [`RenderError::NoDisplay`] where there is no window system (run it
+/// under `xvfb-run`), [`RenderError::NoAdapter`] without a graphics adapter, and with
+/// the factory's message if the first solver cannot be made. Only one viewer can
+/// run per process (a winit limit).
+pub fn run(options: ViewOptions) -> Result<ViewReport, RenderError> {
+    if options.screenshot.is_some() && options.frames.is_none() {
+        return Err(RenderError::BadInput("a screenshot needs a frame count: set frames (--frames N) as well".into()));
+    }
+    let mut builder = EventLoop::builder();
+    #[cfg(any(
+        target_os = "linux",
+        target_os = "freebsd",
+        target_os = "netbsd",
+        target_os = "openbsd",
+        target_os = "dragonfly"
+    ))]
+    {
+        use winit::platform::x11::EventLoopBuilderExtX11;
+        // The viewer may run off the main thread (tests do).
+        builder.with_any_thread(true);
+    }
+    let event_loop = builder.build().map_err(|e| RenderError::NoDisplay(e.to_string()))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App::new(options)?;
+    event_loop.run_app(&mut app).map_err(|e| RenderError::NoDisplay(e.to_string()))?;
+    if let Some(e) = app.error.take() {
+        return Err(e);
+    }
+    Ok(app.report())
+}
+
+/// Orbit camera: a target, a distance and two angles.
+#[derive(Debug, Clone, Copy)]
+struct Orbit {
+    target: Vec3,
+    distance: f32,
+    /// Around +y from +z towards +x, radians.
+    azimuth: f32,
+    /// Above the horizon, radians, within +-89 degrees.
+    elevation: f32,
+}
+
+const MAX_ELEVATION: f32 = 89.0 * std::f32::consts::PI / 180.0;
+
+impl Orbit {
+    fn from_camera(c: &Camera) -> Self {
+        let d = c.eye - c.target;
+        let distance = d.length().max(1e-3);
+        let mut azimuth = d.x.atan2(d.z);
+        if d.x.abs() < 1e-6 && d.z.abs() < 1e-6 {
+            // Straight above or below: keep +z at the bottom of the picture, as the named views do.
+            azimuth = 0.0;
+        }
+        let elevation = (d.y / distance).clamp(-1.0, 1.0).asin().clamp(-MAX_ELEVATION, MAX_ELEVATION);
+        Orbit { target: c.target, distance, azimuth, elevation }
+    }
+
+    fn camera(&self) -> Camera {
+        let (sa, ca) = self.azimuth.sin_cos();
+        let (se, ce) = self.elevation.sin_cos();
+        let eye = self.target + self.distance * Vec3::new(sa * ce, se, ca * ce);
+        Camera { near: self.distance * 0.02, far: self.distance * 40.0, ..Camera::look_at(eye, self.target) }
+    }
+}
+
+struct Gfx {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    renderer: Renderer,
+}
+
+#[derive(Default)]
+struct Stats {
+    started: Option<Instant>,
+    last: Option<Instant>,
+    frames_drawn: u64,
+    sim_frames: u64,
+    step_time: Duration,
+    draw_time: Duration,
+    window_start: Option<Instant>,
+    window_drawn: u64,
+    window_sim: u64,
+    fps: f64,
+    sim_fps: f64,
+}
+
+struct App {
+    opts: ViewOptions,
+    solver: Box<dyn Solver>,
+    backend: Backend,
+    mesh: ClothMesh,
+    positions: Vec<[f32; 3]>,
+    gfx: Option<Gfx>,
+    orbit: Orbit,
+    paused: bool,
+    step_once: bool,
+    modifiers: ModifiersState,
+    cursor: Vec2,
+    dragging: Option<Drag>,
+    stats: Stats,
+    message: Option<String>,
+    error: Option<RenderError>,
+    screenshot_saved: Option<PathBuf>,
+    screenshot_from_window: bool,
+    adapter: String,
+}
+
+#[derive(Clone, Copy)]
+enum Drag {
+    Orbit,
+    /// Moving the sphere in the plane through `point` facing the camera.
+    Sphere {
+        point: Vec3,
+        normal: Vec3,
+    },
+}
+
+impl App {
+    fn new(mut opts: ViewOptions) -> Result<Self, RenderError> {
+        let backend = opts.backend;
+        let solver = (opts.factory)(backend)
+            .map_err(|e| RenderError::BadInput(format!("cannot make the {} solver: {e}", backend.name())))?;
+        let mesh = ClothMesh::from_fabric(solver.fabric());
+        let sphere = solver.sphere();
+        let bounds = scene_bounds(solver.fabric(), sphere.as_ref());
+        let aspect = opts.size.0 as f32 / opts.size.1.max(1) as f32;
+        let orbit = Orbit::from_camera(&Camera::framing(opts.view, &bounds, aspect));
+        Ok(App {
+            // A run of `frames` frames must not wait for a key.
+            paused: opts.start_paused && opts.frames.is_none(),
+            opts,
+            solver,
+            backend,
+            mesh,
+            positions: Vec::new(),
+            gfx: None,
+            orbit,
+            step_once: false,
+            modifiers: ModifiersState::empty(),
+            cursor: Vec2::ZERO,
+            dragging: None,
+            stats: Stats::default(),
+            message: None,
+            error: None,
+            screenshot_saved: None,
+            screenshot_from_window: false,
+            adapter: String::new(),
+        })
+    }
+
+    fn report(&self) -> ViewReport {
+        let s = &self.stats;
+        let wall_s = match (s.started, s.last) {
+            (Some(a), Some(b)) => (b - a).as_secs_f64(),
+            _ => 0.0,
+        };
+        let per = |n: u64| if wall_s > 0.0 { n as f64 / wall_s } else { 0.0 };
+        let mean = |d: Duration, n: u64| if n > 0 { d.as_secs_f64() * 1e3 / n as f64 } else { 0.0 };
+        ViewReport {
+            adapter: self.adapter.clone(),
+            frames_drawn: s.frames_drawn,
+            sim_frames: s.sim_frames,
+            wall_s,
+            draw_fps: per(s.frames_drawn.saturating_sub(1)),
+            sim_frames_per_s: per(s.sim_frames),
+            mean_step_ms: mean(s.step_time, s.sim_frames),
+            mean_draw_ms: mean(s.draw_time, s.frames_drawn),
+            screenshot: self.screenshot_saved.clone(),
+            screenshot_from_window: self.screenshot_from_window,
+        }
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: RenderError) {
+        self.error = Some(e);
+        event_loop.exit();
+    }
+
+    fn init_gfx(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RenderError> {
+        let (w, h) = self.opts.size;
+        let attrs = Window::default_attributes().with_title(&self.opts.title).with_inner_size(PhysicalSize::new(w, h));
+        let window = Arc::new(event_loop.create_window(attrs).map_err(|e| RenderError::NoDisplay(e.to_string()))?);
+        let instance = new_instance();
+        let surface = instance.create_surface(window.clone()).map_err(|e| RenderError::Surface(e.to_string()))?;
+        let gpu = GpuContext::with_instance(instance, Some(&surface))?;
+        self.adapter = gpu.describe();
+        let size = window.inner_size();
+        let (w, h) = (size.width.max(1), size.height.max(1));
+        let mut config = surface.get_default_config(&gpu.adapter, w, h).ok_or_else(|| {
+            RenderError::Surface(format!("the adapter {} cannot present to this window", self.adapter))
+        })?;
+        let caps = surface.get_capabilities(&gpu.adapter);
+        if let Some(f) = caps.formats.iter().find(|f| f.is_srgb()) {
+            config.format = *f;
+        }
+        if caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
+            config.usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        config.present_mode =
+            if self.opts.vsync { wgpu::PresentMode::AutoVsync } else { wgpu::PresentMode::AutoNoVsync };
+        surface.configure(&gpu.device, &config);
+        let renderer = Renderer::for_target(gpu, config.format, w, h, self.opts.render)?;
+        self.gfx = Some(Gfx { window, surface, config, renderer });
+        Ok(())
+    }
+
+    fn camera(&self) -> Camera {
+        self.orbit.camera()
+    }
+
+    fn update_title(&mut self, now: Instant) {
+        let s = &mut self.stats;
+        let start = *s.window_start.get_or_insert(now);
+        let dt = (now - start).as_secs_f64();
+        if dt < 0.5 {
+            return;
+        }
+        s.fps = (s.frames_drawn - s.window_drawn) as f64 / dt;
+        s.sim_fps = (s.sim_frames - s.window_sim) as f64 / dt;
+        s.window_start = Some(now);
+        s.window_drawn = s.frames_drawn;
+        s.window_sim = s.sim_frames;
+        let info = self.solver.info();
+        let frame_s = self.solver.scene().solver.dt_s * self.solver.scene().substeps() as f64;
+        let title = format!(
+            "{} | {} {} | {} | frame {} | {:.1} fps | sim {:.1} frames/s ({:.3}x real time){}{}",
+            self.opts.title,
+            info.backend,
+            info.precision.name(),
+            info.response.name(),
+            self.solver.frame(),
+            s.fps,
+            s.sim_fps,
+            s.sim_fps * frame_s,
+            if self.paused { " | paused" } else { "" },
+            self.message.as_deref().map(|m| format!(" | {m}")).unwrap_or_default(),
+        );
+        if self.opts.print_stats && dt >= 0.5 {
+            eprintln!("{title}");
+        }
+        if let Some(g) = &self.gfx {
+            g.window.set_title(&title);
+        }
+    }
+
+    /// Steps (unless paused) and draws one picture; returns the picture when a screenshot is due.
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RenderError> {
+        let now = Instant::now();
+        self.stats.started.get_or_insert(now);
+        let done = self.opts.frames.is_some_and(|n| self.solver.frame() >= n);
+        if (!self.paused || self.step_once) && !done {
+            self.step_once = false;
+            let t = Instant::now();
+            match self.solver.step_frame() {
+                Ok(()) => {
+                    self.stats.sim_frames += 1;
+                    self.stats.step_time += t.elapsed();
+                }
+                Err(e) => {
+                    if self.opts.frames.is_some() {
+                        return Err(e.into());
+                    }
+                    eprintln!("tela view: {e}");
+                    self.message = Some("solver failed: paused (r resets)".into());
+                    self.paused = true;
+                }
+            }
+        }
+        let t = Instant::now();
+        let pos = self.solver.positions()?;
+        self.positions.clear();
+        self.positions.extend(pos.iter().map(|p| p.map(|x| x as f32)));
+        let sphere = self.solver.sphere().as_ref().map(SphereShape::from);
+        let camera = self.camera();
+        let last = self.opts.frames.is_some_and(|n| self.solver.frame() >= n);
+        let want_shot = last && self.opts.screenshot.is_some();
+        let Some(g) = self.gfx.as_mut() else { return Ok(()) };
+        let frame = match g.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                g.surface.configure(&g.renderer.gpu().device, &g.config);
+                return Ok(());
+            }
+            wgpu::CurrentSurfaceTexture::Validation => {
+                return Err(RenderError::Surface("the surface texture failed validation".into()))
+            }
+        };
+        let view = frame.texture.create_view(&Default::default());
+        let mut encoder =
+            g.renderer.draw(&self.mesh, ClothSource::Positions(&self.positions), sphere, &camera, &view)?;
+        let mut shot: Option<RgbaImage> = None;
+        let copy = want_shot && g.config.usage.contains(wgpu::TextureUsages::COPY_SRC);
+        let (w, h) = (g.config.width, g.config.height);
+        let padded_row = (4 * w).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let device = g.renderer.gpu().device.clone();
+        let readback = copy.then(|| {
+            let b = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("screenshot"),
+                size: padded_row as u64 * h as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &frame.texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &b,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded_row),
+                        rows_per_image: Some(h),
+                    },
+                },
+                wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            );
+            b
+        });
+        g.renderer.gpu().queue.submit([encoder.finish()]);
+        g.window.pre_present_notify();
+        g.renderer.gpu().queue.present(frame);
+        if let Some(b) = readback {
+            shot = Some(read_texture_buffer(&device, &b, padded_row, w, h, g.config.format)?);
+            self.screenshot_from_window = true;
+        } else if want_shot {
+            // The surface cannot be copied from: draw the same picture offscreen.
+            let mut off = Renderer::headless_with(g.renderer.gpu().clone(), w, h, *g.renderer.options())?;
+            shot = Some(off.render_source(&self.mesh, ClothSource::Positions(&self.positions), sphere, &camera)?);
+        }
+        self.stats.draw_time += t.elapsed();
+        self.stats.frames_drawn += 1;
+        self.stats.last = Some(Instant::now());
+        self.update_title(Instant::now());
+        if let (Some(img), Some(path)) = (shot, self.opts.screenshot.clone()) {
+            crate::save_png(&img, &path)?;
+            self.screenshot_saved = Some(path);
+        }
+        if last {
+            event_loop.exit();
+        }
+        Ok(())
+    }
+
+    fn key(&mut self, key: &Key) {
+        match key {
+            Key::Named(NamedKey::Space) => self.paused = !self.paused,
+            Key::Character(c) => match c.as_str() {
+                "n" | "." => {
+                    self.paused = true;
+                    self.step_once = true;
+                }
+                "r" => {
+                    self.solver.reset();
+                    self.message = Some("reset".into());
+                }
+                "m" => {
+                    let next = match self.solver.info().response {
+                        Response::Reflect => Response::RaySphere,
+                        Response::RaySphere => Response::Reflect,
+                    };
+                    self.solver.set_response(next);
+                    self.message = Some(format!("response: {}", next.name()));
+                }
+                "b" => self.switch_backend(),
+                "?" | "h" => println!("{KEY_HELP}"),
+                "1" | "2" | "3" | "4" | "5" | "0" => {
+                    let view = match c.as_str() {
+                        "1" => View::Front,
+                        "2" => View::Back,
+                        "3" => View::Side,
+                        "4" => View::Top,
+                        "5" => View::Below,
+                        _ => View::Default,
+                    };
+                    let bounds = scene_bounds(self.solver.fabric(), self.solver.sphere().as_ref());
+                    let aspect = self.gfx.as_ref().map_or(16.0 / 9.0, |g| g.renderer.aspect());
+                    self.orbit = Orbit::from_camera(&Camera::framing(view, &bounds, aspect));
+                }
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+
+    fn switch_backend(&mut self) {
+        let next = self.backend.other();
+        let response = self.solver.info().response;
+        match (self.opts.factory)(next) {
+            Ok(mut s) => {
+                s.set_response(response);
+                self.mesh = ClothMesh::from_fabric(s.fabric());
+                self.solver = s;
+                self.backend = next;
+                self.message = Some(format!("backend: {} (restarted at frame 0)", next.name()));
+            }
+            Err(e) => {
+                eprintln!("tela view: cannot switch to the {} solver: {e}", next.name());
+                self.message = Some(format!("no {} solver: {e}", next.name()));
+            }
+        }
+    }
+
+    /// The point where the cursor's ray meets the plane through `point` with `normal`.
+    fn cursor_on_plane(&self, point: Vec3, normal: Vec3) -> Option<Vec3> {
+        let g = self.gfx.as_ref()?;
+        let (w, h) = g.renderer.size();
+        let ndc = Vec2::new(2.0 * self.cursor.x / w as f32 - 1.0, 1.0 - 2.0 * self.cursor.y / h as f32);
+        let inv = self.camera().view_proj(g.renderer.aspect()).inverse();
+        let near = inv * ndc.extend(0.0).extend(1.0);
+        let far = inv * ndc.extend(1.0).extend(1.0);
+        let (a, b) = (near.xyz() / near.w, far.xyz() / far.w);
+        let d = b - a;
+        let den = d.dot(normal);
+        if den.abs() < 1e-9 {
+            return None;
+        }
+        let t = (point - a).dot(normal) / den;
+        (t > 0.0).then(|| a + t * d)
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gfx.is_none() {
+            if let Err(e) = self.init_gfx(event_loop) {
+                self.fail(event_loop, e);
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => {
+                if let Some(g) = self.gfx.as_mut() {
+                    if size.width > 0 && size.height > 0 {
+                        g.config.width = size.width;
+                        g.config.height = size.height;
+                        g.surface.configure(&g.renderer.gpu().device, &g.config);
+                        g.renderer.resize(size.width, size.height);
+                    }
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = self.redraw(event_loop) {
+                    self.fail(event_loop, e);
+                }
+            }
+            WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                match &event.logical_key {
+                    Key::Named(NamedKey::Escape) => event_loop.exit(),
+                    Key::Character(c) if c.as_str() == "q" => event_loop.exit(),
+                    k => self.key(k),
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                let p = Vec2::new(position.x as f32, position.y as f32);
+                let delta = p - self.cursor;
+                self.cursor = p;
+                match self.dragging {
+                    Some(Drag::Orbit) => {
+                        self.orbit.azimuth -= delta.x * 0.008;
+                        self.orbit.elevation =
+                            (self.orbit.elevation + delta.y * 0.008).clamp(-MAX_ELEVATION, MAX_ELEVATION);
+                    }
+                    Some(Drag::Sphere { point, normal }) => {
+                        if let Some(hit) = self.cursor_on_plane(point, normal) {
+                            self.solver.set_sphere_center(hit.as_dvec3().to_array());
+                        }
+                    }
+                    None => {}
+                }
+            }
+            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
+                self.dragging = match state {
+                    ElementState::Released => None,
+                    ElementState::Pressed => match self.solver.sphere() {
+                        Some(s) if self.modifiers.shift_key() => {
+                            let c = self.camera();
+                            Some(Drag::Sphere {
+                                point: glam::DVec3::from(s.center).as_vec3(),
+                                normal: (c.target - c.eye).normalize(),
+                            })
+                        }
+                        _ => Some(Drag::Orbit),
+                    },
+                };
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                self.orbit.distance = (self.orbit.distance * 0.9f32.powf(steps)).clamp(0.05, 1e4);
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(g) = &self.gfx {
+            g.window.request_redraw();
+        }
+    }
+}
