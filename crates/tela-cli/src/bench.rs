@@ -7,8 +7,9 @@ use serde::Serialize;
 use std::time::Instant;
 
 use tela::stability::estimate;
-use tela::{cpu_solver, Fabric, Scene, Solver};
+use tela::{Fabric, Scene, Solver};
 
+use crate::backend::make_solver;
 use crate::cli::BenchArgs;
 use crate::{io_failure, Failure};
 
@@ -77,7 +78,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         if let Some(note) = &note {
             println!("  note: {note}");
         }
-        let r = time_scene(&scene, &args, note, |s| cpu_solver(s, args.precision))?;
+        let r = time_scene(&scene, &args, note, |s| make_solver(s, args.backend, args.precision))?;
         println!(
             "{:>11} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",
             format!("{n} x {n}"),
@@ -103,25 +104,29 @@ pub fn time_scene<S: Solver + ?Sized>(
     scene: &Scene,
     args: &BenchArgs,
     dt_note: Option<String>,
-    make: impl Fn(&Scene) -> Box<S>,
+    make: impl Fn(&Scene) -> Result<Box<S>, Failure>,
 ) -> Result<BenchResult, Failure> {
     // Size a run: time a short probe, then choose the steps that fill --seconds.
     let mut probe_scene = scene.clone();
     probe_scene.solver.substeps = 20;
-    let mut probe = make(&probe_scene);
+    let mut probe = make(&probe_scene)?;
     probe.step_frame()?;
+    probe.finish()?;
     let t = Instant::now();
     probe.step_frame()?;
+    probe.finish()?;
     let per_step = t.elapsed().as_secs_f64() / 20.0;
     let steps = ((args.seconds / per_step) as i64).clamp(1, 1_000_000);
     let mut timed = scene.clone();
     timed.solver.substeps = steps;
-    let mut solver = make(&timed);
+    let mut solver = make(&timed)?;
     solver.step_frame()?; // warm-up
+    solver.finish()?;
     let mut rates = Vec::with_capacity(args.runs);
     for _ in 0..args.runs {
         let t = Instant::now();
         solver.step_frame()?;
+        solver.finish()?;
         rates.push(steps as f64 / t.elapsed().as_secs_f64());
     }
     if !solver.metrics()?.finite {

@@ -4,7 +4,9 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 use tela::{Integrator, Precision, Response, Scene};
+use tela_render::View;
 
+use crate::backend::Backend;
 use crate::Failure;
 
 #[derive(Parser)]
@@ -22,6 +24,15 @@ pub enum Command {
     Run(RunArgs),
     /// Time the solver on paper-static at several resolutions.
     Bench(BenchArgs),
+    /// Render chosen frames to PNG, headless; `--compare` puts the responses side by side.
+    Render(RenderArgs),
+    /// Open a window: orbit and zoom, pause, step, switch response and solver, drag the sphere.
+    #[command(after_help = tela_render::view::KEY_HELP)]
+    View(ViewArgs),
+    /// Describe the GPU adapter the GPU backend would use, as JSON.
+    GpuInfo,
+    /// Rerun the paper's experiments and write a report with tables, plots, pictures and verdicts.
+    Paper(crate::paper::PaperArgs),
 }
 
 /// A scene and the overrides every command accepts.
@@ -86,6 +97,9 @@ pub struct RunArgs {
     /// Float type of the solver state.
     #[arg(long, default_value = "f32", value_name = "f32|f64")]
     pub precision: Precision,
+    /// Solver: the CPU reference or the GPU compute shaders.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
     /// Output directory for metrics.csv, final.obj and run.json.
     #[arg(long)]
     pub out: PathBuf,
@@ -112,6 +126,9 @@ pub struct BenchArgs {
     pub integrator: Integrator,
     #[arg(long, default_value = "f32", value_name = "f32|f64")]
     pub precision: Precision,
+    /// Solver: the CPU reference or the GPU compute shaders.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
     /// Timed runs per size (the median is reported).
     #[arg(long, default_value_t = 7)]
     pub runs: usize,
@@ -121,4 +138,58 @@ pub struct BenchArgs {
     /// Write the figures as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Frames to draw (0 is the starting state); each run is simulated once, in order.
+    #[arg(long, value_delimiter = ',', default_value = "150,500,800")]
+    pub frames: Vec<u64>,
+    /// Camera: default, front, back, side, top, below, or EX,EY,EZ:TX,TY,TZ (eye:target in m); repeatable.
+    #[arg(long, default_value = "default")]
+    pub view: Vec<View>,
+    /// Picture size in pixels.
+    #[arg(long, default_value = "1280x720", value_parser = crate::render::parse_size)]
+    pub size: (u32, u32),
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    #[arg(long, default_value = "f32", value_name = "f32|f64")]
+    pub precision: Precision,
+    /// Render each listed response and write labelled side-by-side pictures, e.g. reflect,ray-sphere.
+    #[arg(long, value_delimiter = ',', value_name = "METHODS")]
+    pub compare: Option<Vec<Response>>,
+    /// Output directory for frame_NNNN.png (or compare_NNNN.png).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Solver at start (switch live with `b`).
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    #[arg(long, default_value = "f32", value_name = "f32|f64")]
+    pub precision: Precision,
+    /// Window size in pixels.
+    #[arg(long, default_value = "1280x720")]
+    pub size: String,
+    /// Starting camera: default, front, back, side, top, below, or EX,EY,EZ:TX,TY,TZ.
+    #[arg(long, default_value = "default")]
+    pub view: View,
+    /// Run this many frames, then exit (for tests and measurements).
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// With --frames: save the window's last picture as a PNG.
+    #[arg(long, value_name = "FILE")]
+    pub screenshot: Option<PathBuf>,
+    /// Draw as fast as possible instead of waiting for the display's refresh.
+    #[arg(long)]
+    pub no_vsync: bool,
+    /// Print frame and simulation rates once a second.
+    #[arg(long)]
+    pub stats: bool,
 }

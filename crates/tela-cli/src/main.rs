@@ -1,9 +1,13 @@
 //! `tela`: run the paper's cloth scenes, inspect them, measure them.
 
+mod backend;
 mod bench;
 mod cli;
 mod info;
+mod paper;
+mod render;
 mod run;
+mod view;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -38,12 +42,23 @@ pub fn io_failure(path: &std::path::Path, e: std::io::Error) -> Failure {
     ))
 }
 
+/// `tela gpu-info`: the adapter, backend, driver and limits, as JSON.
+fn gpu_info() -> Result<(), Failure> {
+    let report = tela_gpu::adapter_report().map_err(|e| Failure::Run(e.to_string()))?;
+    println!("{}", serde_json::to_string_pretty(&report).expect("json"));
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(a) => info::info(a),
         Command::Run(a) => run::run(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Paper(a) => paper::paper(a),
+        Command::GpuInfo => gpu_info(),
+        Command::Render(a) => render::render(a),
+        Command::View(a) => view::view(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,8 +9,9 @@ use std::time::Instant;
 
 use tela::export::write_obj;
 use tela::stability::estimate;
-use tela::{cpu_solver, run_frames, FrameMetrics, Scene, SceneError, Solver, SolverError};
+use tela::{run_frames, FrameMetrics, Scene, SceneError, Solver, SolverError};
 
+use crate::backend::make_solver;
 use crate::cli::RunArgs;
 use crate::{io_failure, Failure};
 
@@ -53,7 +54,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(dir) = &args.export_obj {
         std::fs::create_dir_all(dir).map_err(|e| io_failure(dir, e))?;
     }
-    let mut solver = cpu_solver(&scene, args.precision);
+    let mut solver = make_solver(&scene, args.backend, args.precision)?;
     let csv_path = args.out.join("metrics.csv");
     let mut csv = BufWriter::new(File::create(&csv_path).map_err(|e| io_failure(&csv_path, e))?);
     writeln!(csv, "{}", FrameMetrics::CSV_HEADER).map_err(|e| io_failure(&csv_path, e))?;

@@ -55,11 +55,25 @@ fn info_flags_a_grid_too_fine_for_the_papers_dt() {
 #[test]
 fn run_writes_metrics_mesh_and_record() {
     let dir = temp_dir("run");
-    let o = tela(&["run", "paper-moving", "--frames", "3", "--substeps", "50", "--method", "reflect", "--out", dir.to_str().unwrap()]);
+    let o = tela(&[
+        "run",
+        "paper-moving",
+        "--frames",
+        "3",
+        "--substeps",
+        "50",
+        "--method",
+        "reflect",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain");
+    assert_eq!(
+        lines[0],
+        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain"
+    );
     assert_eq!(lines.len(), 4);
     assert!(lines[1].starts_with("1,0.000250000,"), "{}", lines[1]);
     let obj = std::fs::read_to_string(dir.join("final.obj")).unwrap();
@@ -78,11 +92,22 @@ fn export_obj_writes_every_kth_frame() {
     let dir = temp_dir("export");
     let objs = dir.join("objs");
     let o = tela(&[
-        "run", "paper-static", "--frames", "4", "--substeps", "10", "--out", dir.to_str().unwrap(),
-        "--export-obj", objs.to_str().unwrap(), "--every", "2",
+        "run",
+        "paper-static",
+        "--frames",
+        "4",
+        "--substeps",
+        "10",
+        "--out",
+        dir.to_str().unwrap(),
+        "--export-obj",
+        objs.to_str().unwrap(),
+        "--every",
+        "2",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let mut names: Vec<String> = std::fs::read_dir(&objs).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(&objs).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     names.sort();
     assert_eq!(names, ["frame_0002.obj", "frame_0004.obj"]);
 }
@@ -114,7 +139,10 @@ fn bad_scenes_are_refused_with_key_and_fix() {
     for (name, text, must) in cases {
         let path = dir.join(name);
         std::fs::write(&path, text).unwrap();
-        assert_bad_input(&["run", path.to_str().unwrap(), "--frames", "1", "--out", dir.join("o").to_str().unwrap()], must);
+        assert_bad_input(
+            &["run", path.to_str().unwrap(), "--frames", "1", "--out", dir.join("o").to_str().unwrap()],
+            must,
+        );
     }
     assert_bad_input(&["info", "no-such-scene"], &["no-such-scene", "paper-static"]);
     assert_bad_input(&["run", "paper-static", "--method", "bounce", "--out", "x"], &["bounce"]);
@@ -124,7 +152,17 @@ fn bad_scenes_are_refused_with_key_and_fix() {
 fn a_blow_up_stops_the_run_and_keeps_what_was_written() {
     let dir = temp_dir("blowup");
     let o = tela(&[
-        "run", "paper-static", "--dt", "0.01", "--substeps", "1", "--frames", "500", "--force", "--out", dir.to_str().unwrap(),
+        "run",
+        "paper-static",
+        "--dt",
+        "0.01",
+        "--substeps",
+        "1",
+        "--frames",
+        "500",
+        "--force",
+        "--out",
+        dir.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
@@ -156,9 +194,76 @@ fn bench_writes_json() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["info", "run", "bench"] {
+    for sub in ["info", "run", "bench", "render", "view", "paper", "gpu-info"] {
         let o = tela(&[sub, "--help"]);
         assert!(o.status.success());
         assert!(String::from_utf8_lossy(&o.stdout).contains("Usage"));
     }
+}
+
+#[test]
+fn render_compare_writes_labelled_pictures_on_both_backends() {
+    let dir = temp_dir("render");
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(backend);
+        let o = tela(&[
+            "render",
+            "paper-static",
+            "--frames",
+            "0,3",
+            "--substeps",
+            "20",
+            "--dt",
+            "1e-4",
+            "--size",
+            "160x90",
+            "--backend",
+            backend,
+            "--compare",
+            "reflect,ray-sphere",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{backend}: {}", stderr(&o));
+        for f in ["compare_0000.png", "compare_0003.png"] {
+            let img = image::open(out.join(f)).unwrap().to_rgba8();
+            // Two 160-wide panels side by side, with a label band above.
+            assert!(img.width() >= 320 && img.height() > 90, "{backend} {f}: {}x{}", img.width(), img.height());
+        }
+    }
+    let o = tela(&["render", "paper-static", "--size", "0x10", "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn run_on_the_gpu_backend_writes_the_same_files() {
+    let dir = temp_dir("gpu-run");
+    let o = tela(&[
+        "run",
+        "paper-moving",
+        "--frames",
+        "2",
+        "--substeps",
+        "20",
+        "--backend",
+        "gpu",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["solver"]["backend"], "gpu");
+    assert_eq!(std::fs::read_to_string(dir.join("metrics.csv")).unwrap().lines().count(), 3);
+    let o = tela(&["run", "paper-static", "--backend", "gpu", "--precision", "f64", "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no f64"), "{}", stderr(&o));
+}
+
+#[test]
+fn gpu_info_describes_the_adapter() {
+    let o = tela(&["gpu-info"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["name"].as_str().is_some_and(|n| !n.is_empty()));
+    assert!(v["limits"]["max_compute_invocations_per_workgroup"].as_u64().unwrap() >= 256);
 }

@@ -1,0 +1,125 @@
+//! `tela render`: headless PNG snapshots of chosen frames, and the paper's
+//! side-by-side comparison of the two responses (Tables 3 and 4).
+
+use image::RgbaImage;
+use std::path::Path;
+
+use tela::{Response, Scene, Solver};
+use tela_gpu::{GpuOptions, GpuSolver};
+use tela_render::{
+    compose_side_by_side, save_png, scene_bounds, Camera, ClothMesh, ClothSource, ComposeStyle, PositionLayout,
+    RenderOptions, Renderer, SphereShape, View,
+};
+
+use crate::backend::{make_solver, Backend};
+use crate::cli::RenderArgs;
+use crate::run::check_stable;
+use crate::Failure;
+
+fn render_failure(e: tela_render::RenderError) -> Failure {
+    Failure::Run(e.to_string())
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("size `{s}`: give WIDTHxHEIGHT in pixels, e.g. 1280x720");
+    let (w, h) = s.split_once('x').ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// One picture: frame, index into `--view`, image.
+type Picture = (u64, usize, RgbaImage);
+
+/// Pictures of one run of `scene`, simulated once in frame order.
+fn pictures(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> Result<Vec<Picture>, Failure> {
+    let views = &args.view;
+    match args.backend {
+        Backend::Cpu => {
+            let mut solver = make_solver(scene, Backend::Cpu, args.precision)?;
+            let shots = renderer.render_frames(solver.as_mut(), &args.frames, views).map_err(render_failure)?;
+            let per_frame = views.len();
+            Ok(shots.into_iter().enumerate().map(|(k, s)| (s.frame, k % per_frame, s.image)).collect())
+        }
+        Backend::Gpu => {
+            // The solver shares the renderer's device: pictures read its position buffer in place.
+            let g = renderer.gpu();
+            let ctx = tela_gpu::GpuContext::from_parts(g.device.clone(), g.queue.clone(), g.adapter.get_info());
+            let mut solver =
+                GpuSolver::with_context(scene, ctx, GpuOptions::default()).map_err(|e| Failure::Run(e.to_string()))?;
+            let mesh = ClothMesh::from_fabric(solver.fabric());
+            let bounds = scene_bounds(solver.fabric(), solver.sphere().as_ref());
+            let cams: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, renderer.aspect())).collect();
+            let mut frames = args.frames.clone();
+            frames.sort_unstable();
+            frames.dedup();
+            let mut out = Vec::new();
+            for f in frames {
+                while solver.frame() < f {
+                    solver.step_frame()?;
+                }
+                let sphere = solver.sphere().as_ref().map(SphereShape::from);
+                for (vi, cam) in cams.iter().enumerate() {
+                    let source =
+                        ClothSource::Buffer { buffer: solver.position_buffers().0, layout: PositionLayout::VEC4 };
+                    let img = renderer.render_source(&mesh, source, sphere, cam).map_err(render_failure)?;
+                    out.push((f, vi, img));
+                }
+            }
+            Ok(out)
+        }
+    }
+}
+
+fn file_name(prefix: &str, frame: u64, view: &View, many_views: bool) -> String {
+    if many_views {
+        format!("{prefix}_{frame:04}_{}.png", view.name())
+    } else {
+        format!("{prefix}_{frame:04}.png")
+    }
+}
+
+fn save(img: &RgbaImage, path: &Path) -> Result<(), Failure> {
+    save_png(img, path).map_err(render_failure)?;
+    println!("{}", path.display());
+    Ok(())
+}
+
+pub fn render(args: RenderArgs) -> Result<(), Failure> {
+    let scene = args.scene.load()?;
+    check_stable(&scene, &args.scene.scene)?;
+    if args.frames.is_empty() || args.view.is_empty() {
+        return Err(Failure::Input("--frames and --view need at least one value, e.g. --frames 150,500,800".into()));
+    }
+    let (w, h) = args.size;
+    std::fs::create_dir_all(&args.out).map_err(|e| crate::io_failure(&args.out, e))?;
+    let gpu = tela_render::GpuContext::new().map_err(render_failure)?;
+    let mut renderer = Renderer::headless_with(gpu, w, h, RenderOptions::default()).map_err(render_failure)?;
+    let many_views = args.view.len() > 1;
+    let Some(methods) = &args.compare else {
+        for (frame, vi, img) in pictures(&mut renderer, &scene, &args)? {
+            save(&img, &args.out.join(file_name("frame", frame, &args.view[vi], many_views)))?;
+        }
+        return Ok(());
+    };
+    let mut columns: Vec<(Response, Vec<Picture>)> = Vec::new();
+    for &method in methods {
+        let mut s = scene.clone();
+        s.collision.response = method;
+        columns.push((method, pictures(&mut renderer, &s, &args)?));
+    }
+    let count = columns[0].1.len();
+    for k in 0..count {
+        let (frame, vi, _) = &columns[0].1[k];
+        let panels: Vec<(String, RgbaImage)> = columns
+            .iter()
+            .map(|(m, pics)| (format!("{}, frame {frame}, {}", m.name(), args.view[*vi].name()), pics[k].2.clone()))
+            .collect();
+        let img = compose_side_by_side(&panels, &ComposeStyle::default());
+        save(&img, &args.out.join(file_name("compare", *frame, &args.view[*vi], many_views)))?;
+    }
+    Ok(())
+}
