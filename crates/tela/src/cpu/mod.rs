@@ -113,6 +113,29 @@ pub fn sphere_track(scene: &Scene, fabric: &Fabric) -> Option<SphereTrack> {
     })
 }
 
+/// The whole cloth's per-point state as one splittable view.
+fn state_view<'a, T: Real>(
+    pos: &'a mut Compensated<T>,
+    vel: &'a mut Compensated<T>,
+    sum_x: &'a mut Soa<T>,
+    sum_v: &'a mut Soa<T>,
+    next: &'a mut StageBuffers<T>,
+    cache: &'a mut Soa<T>,
+) -> StateView<'a, T> {
+    StateView {
+        start: 0,
+        pos_hi: pos.hi.muts(),
+        pos_lo: pos.lo.muts(),
+        vel_hi: vel.hi.muts(),
+        vel_lo: vel.lo.muts(),
+        sum_x: sum_x.muts(),
+        sum_v: sum_v.muts(),
+        next_lo: next.lo.muts(),
+        next_v: next.v.muts(),
+        cache: cache.muts(),
+    }
+}
+
 /// What every sweep shares.
 struct SweepCtx<'a, T> {
     nx: usize,
@@ -271,18 +294,7 @@ impl<T: Real> CpuSolver<T> {
             sphere,
             prev: matches!(update, Update::VerletKick { .. }).then_some(verlet_prev),
         };
-        let state = StateView {
-            start: 0,
-            pos_hi: self.pos.hi.muts(),
-            pos_lo: self.pos.lo.muts(),
-            vel_hi: self.vel.hi.muts(),
-            vel_lo: self.vel.lo.muts(),
-            sum_x: self.sum_x.muts(),
-            sum_v: self.sum_v.muts(),
-            next_lo: next.lo.muts(),
-            next_v: next.v.muts(),
-            cache: self.accel.muts(),
-        };
+        let state = state_view(&mut self.pos, &mut self.vel, &mut self.sum_x, &mut self.sum_v, next, &mut self.accel);
         sweep_bands(&ctx, &mut self.bands, state, self.parallel);
         if update.writes_next() {
             self.cur ^= 1;
@@ -311,18 +323,7 @@ impl<T: Real> CpuSolver<T> {
             self.verlet_prev.lo.copy_from(&self.pos.lo);
         }
         let next = &mut self.stage[self.cur ^ 1];
-        let view = StateView {
-            start: 0,
-            pos_hi: self.pos.hi.muts(),
-            pos_lo: self.pos.lo.muts(),
-            vel_hi: self.vel.hi.muts(),
-            vel_lo: self.vel.lo.muts(),
-            sum_x: self.sum_x.muts(),
-            sum_v: self.sum_v.muts(),
-            next_lo: next.lo.muts(),
-            next_v: next.v.muts(),
-            cache: self.accel.muts(),
-        };
+        let view = state_view(&mut self.pos, &mut self.vel, &mut self.sum_x, &mut self.sum_v, next, &mut self.accel);
         verlet_kick_drift(view, half, dt);
         self.cur ^= 1;
         self.difference_high_parts();
