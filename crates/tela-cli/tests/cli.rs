@@ -171,6 +171,10 @@ fn a_blow_up_stops_the_run_and_keeps_what_was_written() {
     let rows = csv.lines().count() - 1;
     assert!(rows < 500, "stopped early ({rows} rows)");
     assert!(!csv.contains("NaN") && !csv.contains("inf"), "no garbage rows");
+    for row in csv.lines().skip(1) {
+        let strain: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
+        assert!(strain <= 10.0, "a diverged frame was written: {row}");
+    }
     let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
     assert_eq!(run["frames_completed"].as_u64().unwrap() as usize, rows);
     assert!(Path::new(&dir.join("final.obj")).exists());

@@ -20,7 +20,7 @@ pub enum SceneError {
 /// A failure while stepping.
 #[derive(Debug, thiserror::Error)]
 pub enum SolverError {
-    #[error("the simulation blew up at frame {frame} (t = {time_s:.6} s): {what} is no longer finite\n  fix: use a smaller solver.dt_s (`tela info` prints the stable estimate)")]
+    #[error("the simulation blew up at frame {frame} (t = {time_s:.6} s): {what}\n  fix: use a smaller solver.dt_s (`tela info` prints the stable estimate)")]
     BlowUp { frame: u64, time_s: f64, what: String },
     #[error("the GPU device was lost at frame {frame}: {message}")]
     DeviceLost { frame: u64, message: String },

@@ -77,8 +77,13 @@ pub trait Solver {
     fn reset(&mut self);
 }
 
+/// A spring stretched to this many times its rest length (strain 10) means the
+/// integration has diverged: no cloth stretches like that.
+pub const BLOW_UP_STRAIN: f64 = 10.0;
+
 /// Steps `frames` frames, calling `on_frame` with each frame's metrics; stops
-/// with [`SolverError::BlowUp`] at the first frame whose state is not finite.
+/// with [`SolverError::BlowUp`] at the first frame whose state is not finite or
+/// whose strain exceeds [`BLOW_UP_STRAIN`], before that frame is reported.
 pub fn run_frames(
     solver: &mut dyn Solver,
     frames: u64,
@@ -91,7 +96,14 @@ pub fn run_frames(
             return Err(SolverError::BlowUp {
                 frame: m.frame,
                 time_s: m.time_s,
-                what: "a position or velocity".into(),
+                what: "a position or velocity is no longer finite".into(),
+            });
+        }
+        if m.max_strain > BLOW_UP_STRAIN {
+            return Err(SolverError::BlowUp {
+                frame: m.frame,
+                time_s: m.time_s,
+                what: format!("a spring is stretched to {:.3e} times its rest length", 1.0 + m.max_strain),
             });
         }
         on_frame(solver, &m)?;
