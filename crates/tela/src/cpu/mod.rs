@@ -36,7 +36,7 @@ use crate::scene::{Integrator, Response, Scene};
 use crate::solver::{Precision, Solver, SolverInfo};
 
 /// Cloths with at least this many points run their sweeps on rayon's threads.
-pub const PARALLEL_POINTS: usize = 8192;
+pub const PARALLEL_POINTS: usize = 4096;
 /// Points per block of a sweep (the block's temporaries stay in L1/L2).
 const BLOCK_POINTS: usize = 1024;
 
