@@ -1,17 +1,14 @@
 #!/usr/bin/env bash
-# The main job: the paper's scenes end to end, on the CPU solver, both
-# collision responses, with metrics, meshes and a run record per run.
+# The main job: the paper's experiments end to end (static and moving sphere,
+# both responses, frame rates, CPU vs GPU, a time-step sweep, the radius
+# offset), judged by numbers: writes OUT/report.md, summary.json, CSVs, PNGs.
+# About 15 minutes on a 2-core machine. Usage: scripts/paper.sh [OUT] [extra tela paper flags]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
 out=${1:-out/paper}
+shift || true
 
 cargo build --release -p tela-cli
-tela=target/release/tela
-for scene in paper-static paper-moving; do
-  for method in reflect ray-sphere; do
-    "$tela" run "$scene" --method "$method" --out "$out/$scene-$method"
-  done
-done
-"$tela" run paper-static --no-offset --out "$out/paper-static-ray-sphere-no-offset"
-echo "wrote $out"
+target/release/tela paper --out "$out" --backend both "$@"
+echo "report: $out/report.md"

@@ -1,0 +1,251 @@
+//! The tables of each experiment, built from its results. The report and
+//! summary.json show these tables; their CSVs are written beside them.
+
+use tela::Response;
+
+use super::experiments::{Comparison, Fps, GpuRun, Sweep};
+use super::simulate::{Timing, Trace};
+use super::table::{Cell, Table};
+use super::verdicts::{run_means, stats};
+
+fn opt(v: Option<u64>) -> Cell {
+    v.map_or(Cell::Empty, Cell::Int)
+}
+
+/// Experiments 1 and 2 at their snapshot frames.
+pub fn snapshots(exp: &Comparison, prefix: &str) -> Table {
+    let mut t = Table::new(
+        format!("{prefix}_snapshots.csv"),
+        &["method", "frame", "max_point_depth_m", "max_face_depth_m", "points_inside"],
+    );
+    for r in Response::ALL {
+        for &f in &exp.frames {
+            if let Some(m) = exp.trace(r).at(f) {
+                t.push(vec![
+                    Cell::text(r.name()),
+                    Cell::Int(f),
+                    Cell::Num(m.max_point_depth_m),
+                    Cell::Num(m.max_face_depth_m),
+                    Cell::Int(m.points_inside),
+                ]);
+            }
+        }
+    }
+    t
+}
+
+const WHOLE_RUN: [&str; 9] = [
+    "method",
+    "frames",
+    "max_point_depth_m",
+    "point_depth_frame",
+    "max_face_depth_m",
+    "face_depth_frame",
+    "max_points_inside",
+    "frames_with_points_inside",
+    "first_frame_inside",
+];
+
+fn whole_run_row(label: &str, t: &Trace) -> Vec<Cell> {
+    let w = t.worst();
+    vec![
+        Cell::text(label),
+        Cell::Int(w.frames),
+        Cell::Num(w.max_point_depth_m),
+        opt(w.point_depth_frame),
+        Cell::Num(w.max_face_depth_m),
+        opt(w.face_depth_frame),
+        Cell::Int(w.max_points_inside),
+        Cell::Int(w.frames_with_points_inside),
+        opt(w.first_frame_inside),
+    ]
+}
+
+/// Experiments 1 and 2 over the whole run: the worst frame of each figure.
+pub fn whole_run(exp: &Comparison, prefix: &str) -> Table {
+    let mut t = Table::new(format!("{prefix}_whole_run.csv"), &WHOLE_RUN);
+    for r in Response::ALL {
+        t.push(whole_run_row(r.name(), exp.trace(r)));
+    }
+    t
+}
+
+/// Experiment 6: ray-sphere with and without the radius offset.
+pub fn offset(with: &Trace, without: &Trace, offset_m: f64) -> Table {
+    let mut t = Table::new(
+        "exp6_radius_offset.csv",
+        &[
+            "radius_offset",
+            "radius_offset_m",
+            "frames",
+            "max_point_depth_m",
+            "max_face_depth_m",
+            "face_depth_frame",
+            "max_points_inside",
+        ],
+    );
+    for (label, o, tr) in [("on", offset_m, with), ("off", 0.0, without)] {
+        let w = tr.worst();
+        t.push(vec![
+            Cell::text(label),
+            Cell::Num(o),
+            Cell::Int(w.frames),
+            Cell::Num(w.max_point_depth_m),
+            Cell::Num(w.max_face_depth_m),
+            opt(w.face_depth_frame),
+            Cell::Int(w.max_points_inside),
+        ]);
+    }
+    t
+}
+
+/// Every window of every run (the data behind a timing plot).
+pub fn timing_runs(file: &str, groups: &[(&str, &Timing)]) -> Table {
+    let mut t = Table::new(
+        file,
+        &["solver", "run", "window", "first_frame", "last_frame", "wall_s", "frames_per_s", "steps_per_s"],
+    );
+    for (label, tm) in groups {
+        for (r, windows) in tm.window_s.iter().enumerate() {
+            for (w, &s) in windows.iter().enumerate() {
+                let fps = tm.fps(r, w);
+                t.push(vec![
+                    Cell::text(*label),
+                    Cell::Int(r as u64 + 1),
+                    Cell::Int(w as u64 + 1),
+                    Cell::Int(w as u64 * tm.window_frames + 1),
+                    Cell::Int((w as u64 + 1) * tm.window_frames),
+                    Cell::Num(s),
+                    Cell::Num(fps),
+                    Cell::Num(fps * tm.steps_per_frame as f64),
+                ]);
+            }
+        }
+    }
+    t
+}
+
+/// Per window over the runs: mean, spread and rates; then each solver over all windows.
+pub fn timing_summary(file: &str, groups: &[(&str, &Timing)]) -> Table {
+    let mut t = Table::new(
+        file,
+        &[
+            "solver",
+            "window",
+            "frames",
+            "runs",
+            "fps_mean",
+            "fps_min",
+            "fps_max",
+            "fps_sd",
+            "steps_per_s",
+            "particle_steps_per_s",
+        ],
+    );
+    for (label, tm) in groups {
+        let windows = tm.window_s.first().map_or(0, |w| w.len());
+        let steps = tm.steps_per_frame as f64;
+        let mut row = |window: Cell, frames: String, v: &[f64]| {
+            let (mean, min, max, sd) = stats(v);
+            t.push(vec![
+                Cell::text(*label),
+                window,
+                Cell::text(frames),
+                Cell::Int(v.len() as u64),
+                Cell::Num(mean),
+                Cell::Num(min),
+                Cell::Num(max),
+                Cell::Num(sd),
+                Cell::Num(mean * steps),
+                Cell::Num(mean * steps * tm.points as f64),
+            ]);
+        };
+        for w in 0..windows {
+            let v: Vec<f64> = (0..tm.window_s.len()).map(|r| tm.fps(r, w)).collect();
+            let frames = format!("{}-{}", w as u64 * tm.window_frames + 1, (w as u64 + 1) * tm.window_frames);
+            row(Cell::Int(w as u64 + 1), frames, &v);
+        }
+        let all = run_means(tm);
+        row(Cell::text("all"), format!("1-{}", windows as u64 * tm.window_frames), &all);
+    }
+    t
+}
+
+pub fn fps_tables(f: &Fps) -> (Table, Table) {
+    let groups = [("reflect", &f.reflect), ("ray-sphere", &f.ray_sphere)];
+    (timing_summary("exp3_fps.csv", &groups), timing_runs("exp3_fps_runs.csv", &groups))
+}
+
+pub fn gpu_tables(g: &GpuRun) -> (Table, Table) {
+    let groups = [("cpu", &g.cpu), ("gpu", &g.gpu)];
+    (timing_summary("exp4_cpu_gpu.csv", &groups), timing_runs("exp4_cpu_gpu_runs.csv", &groups))
+}
+
+/// Experiment 5: each response at each time step.
+pub fn sweep(s: &Sweep) -> Table {
+    let mut t = Table::new(
+        "exp5_dt_sweep.csv",
+        &[
+            "method",
+            "dt_s",
+            "substeps",
+            "frames",
+            "max_point_depth_m",
+            "point_depth_frame",
+            "max_face_depth_m",
+            "max_points_inside",
+            "max_speed_m_s",
+            "max_approach_m_s",
+            "note",
+        ],
+    );
+    for r in Response::ALL {
+        for p in s.of(r) {
+            let note = match (&p.blew_up, p.from_exp1) {
+                (Some(e), _) => e.clone(),
+                (None, true) => "experiment 1's run".into(),
+                (None, false) => String::new(),
+            };
+            t.push(vec![
+                Cell::text(r.name()),
+                Cell::Num(p.dt_s),
+                Cell::Int(p.substeps as u64),
+                Cell::Int(p.worst.frames),
+                Cell::Num(p.worst.max_point_depth_m),
+                opt(p.worst.point_depth_frame),
+                Cell::Num(p.worst.max_face_depth_m),
+                Cell::Int(p.worst.max_points_inside),
+                Cell::Num(p.worst.max_speed_m_s),
+                Cell::Num(p.worst.max_approach_m_s),
+                if note.is_empty() { Cell::Empty } else { Cell::text(note) },
+            ]);
+        }
+    }
+    t
+}
+
+/// A table as JSON rows keyed by column name (numbers as numbers).
+pub fn json(t: &Table) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = t
+        .rows
+        .iter()
+        .map(|row| {
+            let obj: serde_json::Map<String, serde_json::Value> = t
+                .columns
+                .iter()
+                .zip(row)
+                .map(|(c, v)| {
+                    let v = match v {
+                        Cell::Text(s) => serde_json::Value::from(s.clone()),
+                        Cell::Int(i) => serde_json::Value::from(*i),
+                        Cell::Num(x) => serde_json::Value::from(*x),
+                        Cell::Empty => serde_json::Value::Null,
+                    };
+                    (c.to_string(), v)
+                })
+                .collect();
+            serde_json::Value::Object(obj)
+        })
+        .collect();
+    serde_json::Value::Array(rows)
+}
