@@ -53,6 +53,5 @@ pub fn info(args: InfoArgs) -> Result<(), Failure> {
             },
         },
     });
-    println!("{}", serde_json::to_string_pretty(&out).expect("json"));
-    Ok(())
+    crate::print_json(&out)
 }

@@ -42,11 +42,22 @@ pub fn io_failure(path: &std::path::Path, e: std::io::Error) -> Failure {
     ))
 }
 
+/// Prints `value` as pretty JSON on stdout; a closed pipe (`| head`) is not an error.
+pub fn print_json(value: &impl serde::Serialize) -> Result<(), Failure> {
+    use std::io::Write;
+    let text = serde_json::to_string_pretty(value).expect("JSON of plain data");
+    match writeln!(std::io::stdout(), "{text}") {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(Failure::Run(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// `tela gpu-info`: the adapter, backend, driver and limits, as JSON.
 fn gpu_info() -> Result<(), Failure> {
     let report = tela_gpu::adapter_report().map_err(|e| Failure::Run(e.to_string()))?;
-    println!("{}", serde_json::to_string_pretty(&report).expect("json"));
-    Ok(())
+    print_json(&report)
 }
 
 fn main() -> ExitCode {
