@@ -1,13 +1,14 @@
-//! Which solver runs a scene: the CPU reference or the wgpu compute solver.
+//! Which backend runs a scene: the CPU reference or the wgpu compute shaders.
 
 use clap::ValueEnum;
 use serde::Serialize;
 
-use tela::{cpu_solver, Precision, Scene, Solver};
-use tela_gpu::GpuSolver;
+use tela::{Precision, Scene, Simulation};
+use tela_gpu::GpuBackend;
 
 use crate::Failure;
 
+/// The backends, as the command line names them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
@@ -17,18 +18,18 @@ pub enum Backend {
     Gpu,
 }
 
-/// Builds the solver for `scene`; the GPU runs f32 only (WGSL has no f64).
-pub fn make_solver(scene: &Scene, backend: Backend, precision: Precision) -> Result<Box<dyn Solver + Send>, Failure> {
+/// The simulation of `scene` on `backend`; the GPU runs f32 only (WGSL has no f64).
+pub fn make_solver(scene: &Scene, backend: Backend, precision: Precision) -> Result<Simulation, Failure> {
     match backend {
-        Backend::Cpu => Ok(cpu_solver(scene, precision)),
+        Backend::Cpu => Ok(Simulation::cpu(scene, precision)),
         Backend::Gpu => {
             if precision == Precision::F64 {
                 return Err(Failure::Input(
                     "--precision f64 with --backend gpu: WGSL has no f64; the GPU runs f32 with two-float state\n  fix: drop --precision f64, or use --backend cpu for the f64 reference".into(),
                 ));
             }
-            let solver = GpuSolver::new(scene).map_err(|e| Failure::Run(e.to_string()))?;
-            Ok(Box::new(solver))
+            let gpu = GpuBackend::new(scene).map_err(|e| Failure::Run(e.to_string()))?;
+            Ok(Simulation::new(scene, Box::new(gpu)))
         }
     }
 }

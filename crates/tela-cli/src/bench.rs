@@ -1,13 +1,17 @@
 //! `tela bench`: paper-static at several resolutions (same size, total mass,
-//! k, c, dt, integrator, response), timed after a warm-up. Each run is one frame
-//! of as many steps as fill `--seconds`; the median of `--runs` is reported
-//! with the spread (min and max).
+//! k, c, dt, integrator, response), or any scene with `--scene`, timed after a
+//! warm-up. Each run is one frame of as many steps as fill `--seconds`; the
+//! median of `--runs` is reported with the spread (min and max).
+//!
+//! With `--scene`, a scene with colliders is also timed without them in the
+//! same run, and the difference is reported as the cost of one collider for
+//! one point in one step (`--after-frames` first simulates into contact).
 
 use serde::Serialize;
 use std::time::Instant;
 
-use tela::stability::estimate;
-use tela::{Fabric, Scene, Solver};
+use tela::estimate_stability as estimate;
+use tela::{Fabric, Scene, Simulation};
 
 use crate::backend::make_solver;
 use crate::cli::BenchArgs;
@@ -32,6 +36,12 @@ pub struct BenchResult {
     pub steps_per_s_max: f64,
     pub particle_steps_per_s: f64,
     pub spring_evals_per_s: f64,
+    /// The scene's name.
+    pub scene: String,
+    /// Colliders in the scene.
+    pub colliders: usize,
+    /// Frames simulated before timing.
+    pub after_frames: u64,
 }
 
 /// paper-static at `n x n`, at a stable dt: returns the scene and a note if dt changed.
@@ -39,7 +49,7 @@ pub fn bench_scene(n: usize, args: &BenchArgs) -> Result<(Scene, Option<String>)
     let mut scene = Scene::load("paper-static")?;
     scene.cloth.nx = n as i64;
     scene.cloth.ny = n as i64;
-    scene.collision.response = args.method;
+    scene.set_response_all(args.method.unwrap_or(tela::Response::RaySphere));
     scene.solver.integrator = args.integrator;
     let scene = Scene::parse(&scene.to_toml(), &format!("paper-static at {n} x {n}"), "paper-static")?;
     let est = estimate(&scene, args.integrator);
@@ -70,18 +80,14 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     }
     let mut results = Vec::new();
     println!(
-        "{:>11} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}",
-        "size", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s"
+        "{:>14} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}",
+        "scene", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s"
     );
-    for &n in &args.sizes {
-        let (scene, note) = bench_scene(n, &args)?;
-        if let Some(note) = &note {
-            println!("  note: {note}");
-        }
-        let r = time_scene(&scene, &args, note, |s| make_solver(s, args.backend, args.precision))?;
+    let make = |s: &Scene| make_solver(s, args.backend, args.precision);
+    let mut add = |label: String, r: BenchResult| {
         println!(
-            "{:>11} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",
-            format!("{n} x {n}"),
+            "{:>14} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",
+            label,
             r.backend,
             r.threads,
             r.steps_per_s,
@@ -90,6 +96,40 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
             r.spring_evals_per_s
         );
         results.push(r);
+    };
+    if let Some(name) = &args.scene {
+        let mut scene = Scene::load(name)?;
+        if let Some(m) = args.method {
+            scene.set_response_all(m);
+        }
+        scene.solver.integrator = args.integrator;
+        let scene = Scene::parse(&scene.to_toml(), name, &scene.name)?;
+        let with = time_scene(&scene, &args, None, make)?;
+        let count = with.colliders;
+        let (points, rate) = (scene.points() as f64, with.steps_per_s);
+        add(scene.name.clone(), with);
+        if count > 0 {
+            let mut bare = scene.clone();
+            bare.sphere = None;
+            bare.colliders.clear();
+            let without = time_scene(&bare, &args, None, make)?;
+            let per = (1.0 / rate - 1.0 / without.steps_per_s) / (count as f64 * points);
+            add(format!("{} bare", scene.name), without);
+            println!(
+                "  colliders: {count} x {points} points cost {:.2} ns per collider per point per step ({:.0} vs {:.0} steps/s)",
+                per * 1e9,
+                rate,
+                results.last().map_or(0.0, |r| r.steps_per_s)
+            );
+        }
+    } else {
+        for &n in &args.sizes {
+            let (scene, note) = bench_scene(n, &args)?;
+            if let Some(note) = &note {
+                println!("  note: {note}");
+            }
+            add(format!("{n} x {n}"), time_scene(&scene, &args, note, make)?);
+        }
     }
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&serde_json::json!({ "results": results })).expect("json");
@@ -100,16 +140,33 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
 }
 
 /// Times one scene on the solver `make` builds.
-pub fn time_scene<S: Solver + ?Sized>(
+pub fn time_scene(
     scene: &Scene,
     args: &BenchArgs,
     dt_note: Option<String>,
-    make: impl Fn(&Scene) -> Result<Box<S>, Failure>,
+    make: impl Fn(&Scene) -> Result<Simulation, Failure>,
 ) -> Result<BenchResult, Failure> {
+    // Into contact first, if asked: every timed simulation starts from that state.
+    let start = if args.after_frames > 0 {
+        let mut warm = make(scene)?;
+        for _ in 0..args.after_frames {
+            warm.step_frame()?;
+        }
+        Some(warm.state()?)
+    } else {
+        None
+    };
+    let from_start = |sim: &mut Simulation| -> Result<(), Failure> {
+        if let Some(s) = &start {
+            sim.set_state(s)?;
+        }
+        Ok(())
+    };
     // Size a run: time a short probe, then choose the steps that fill --seconds.
     let mut probe_scene = scene.clone();
     probe_scene.solver.substeps = 20;
     let mut probe = make(&probe_scene)?;
+    from_start(&mut probe)?;
     probe.step_frame()?;
     probe.finish()?;
     let t = Instant::now();
@@ -120,6 +177,7 @@ pub fn time_scene<S: Solver + ?Sized>(
     let mut timed = scene.clone();
     timed.solver.substeps = steps;
     let mut solver = make(&timed)?;
+    from_start(&mut solver)?;
     solver.step_frame()?; // warm-up
     solver.finish()?;
     let mut rates = Vec::with_capacity(args.runs);
@@ -143,7 +201,7 @@ pub fn time_scene<S: Solver + ?Sized>(
         threads: info.threads,
         precision: info.precision.name().into(),
         integrator: scene.solver.integrator.name().into(),
-        response: scene.collision.response.name().into(),
+        response: info.response.name().into(),
         dt_s: scene.solver.dt_s,
         dt_note,
         steps_per_run: steps as u64,
@@ -153,5 +211,8 @@ pub fn time_scene<S: Solver + ?Sized>(
         steps_per_s_max: rates[rates.len() - 1],
         particle_steps_per_s: median * fabric.points() as f64,
         spring_evals_per_s: median * (fabric.total_springs() as u64 * scene.solver.integrator.stages() as u64) as f64,
+        scene: scene.name.clone(),
+        colliders: solver.colliders().len(),
+        after_frames: args.after_frames,
     })
 }

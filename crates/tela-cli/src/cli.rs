@@ -38,10 +38,11 @@ pub enum Command {
 /// A scene and the overrides every command accepts.
 #[derive(Args, Clone)]
 pub struct SceneArgs {
-    /// A preset name (paper-static, paper-moving, drape-bend) or a path to a scene .toml.
+    /// A preset name (paper-static, paper-moving, drape-bend, drape-table, capsule-arm, slope,
+    /// sphere-field) or a path to a scene .toml.
     pub scene: String,
-    /// Collision response, overriding the scene's `collision.response`.
-    #[arg(long, value_name = "reflect|ray-sphere")]
+    /// Collision response of every collider (ray-sphere: of every sphere), overriding the scene's.
+    #[arg(long, value_name = "reflect|ray-sphere|project")]
     pub method: Option<Response>,
     /// Integrator, overriding the scene's `solver.integrator`.
     #[arg(long, value_name = "rk4|symplectic-euler|verlet")]
@@ -52,7 +53,7 @@ pub struct SceneArgs {
     /// Steps per frame, overriding `solver.substeps`.
     #[arg(long)]
     pub substeps: Option<i64>,
-    /// Switch the radius offset off (`collision.radius_offset = false`).
+    /// Switch the radius offset of every collider off (`radius_offset = false`).
     #[arg(long)]
     pub no_offset: bool,
 }
@@ -62,7 +63,7 @@ impl SceneArgs {
     pub fn load(&self) -> Result<Scene, Failure> {
         let mut scene = Scene::load(&self.scene)?;
         if let Some(m) = self.method {
-            scene.collision.response = m;
+            scene.set_response_all(m);
         }
         if let Some(i) = self.integrator {
             scene.solver.integrator = i;
@@ -74,7 +75,7 @@ impl SceneArgs {
             scene.solver.substeps = s;
         }
         if self.no_offset {
-            scene.collision.radius_offset = false;
+            scene.set_radius_offset_all(false);
         }
         let text = scene.to_toml();
         Ok(Scene::parse(&text, &format!("{} (with command-line overrides)", self.scene), &scene.name)?)
@@ -119,9 +120,16 @@ pub struct BenchArgs {
     /// Grid resolutions n (an n x n paper-static cloth each).
     #[arg(long, value_delimiter = ',', default_value = "32,64,128,256,512")]
     pub sizes: Vec<usize>,
-    /// Collision response.
-    #[arg(long, default_value = "ray-sphere", value_name = "reflect|ray-sphere")]
-    pub method: Response,
+    /// Benchmark this scene (a preset name or a .toml path) as it is, instead of paper-static at --sizes;
+    /// with colliders, also without them, and report the cost per collider per point.
+    #[arg(long, value_name = "NAME_OR_PATH")]
+    pub scene: Option<String>,
+    /// Frames to simulate before timing (e.g. into contact).
+    #[arg(long, default_value_t = 0)]
+    pub after_frames: u64,
+    /// Collision response of every collider (default: ray-sphere for paper-static, the scene's own with --scene).
+    #[arg(long, value_name = "reflect|ray-sphere|project")]
+    pub method: Option<Response>,
     #[arg(long, default_value = "rk4", value_name = "rk4|symplectic-euler|verlet")]
     pub integrator: Integrator,
     #[arg(long, default_value = "f32", value_name = "f32|f64")]

@@ -2,9 +2,8 @@
 
 use serde_json::json;
 
-use tela::collide::radius_offset;
-use tela::stability::estimate;
-use tela::{Fabric, SpringKind};
+use tela::estimate_stability as estimate;
+use tela::{scene_colliders, Fabric, SpringKind};
 
 use crate::cli::InfoArgs;
 use crate::Failure;
@@ -14,10 +13,23 @@ pub fn info(args: InfoArgs) -> Result<(), Failure> {
     let fabric = Fabric::from_scene(&scene);
     let integrator = scene.solver.integrator;
     let stab = estimate(&scene, integrator);
-    let offset = match (&scene.sphere, scene.collision.radius_offset) {
-        (Some(s), true) => radius_offset(s.radius_m, fabric.structural_rest_m()),
-        _ => 0.0,
-    };
+    let colliders = scene_colliders(&scene, fabric.structural_rest_m());
+    // The first collider's offset, as the paper's one sphere had it.
+    let offset = colliders.first().map_or(0.0, |c| c.contact.offset);
+    let listed: Vec<serde_json::Value> = colliders
+        .iter()
+        .map(|c| {
+            json!({
+                "name": c.name,
+                "shape": c.kind.name(),
+                "response": c.contact.response.name(),
+                "radius_offset_m": c.contact.offset,
+                "restitution": c.contact.restitution,
+                "friction": c.contact.friction,
+                "motion": c.motion(),
+            })
+        })
+        .collect();
     let dt = scene.solver.dt_s;
     let stable = dt <= stab.dt_max_s;
     let out = json!({
@@ -39,7 +51,8 @@ pub fn info(args: InfoArgs) -> Result<(), Failure> {
         "substeps": scene.solver.substeps,
         "frame_time_s": dt * scene.solver.substeps as f64,
         "integrator": integrator.name(),
-        "response": scene.collision.response.name(),
+        "response": colliders.first().map_or(scene.collision.response, |c| c.contact.response).name(),
+        "colliders": listed,
         "stable_dt_s": stab.dt_max_s,
         "stability": {
             "stable": stable,

@@ -4,8 +4,8 @@
 use image::RgbaImage;
 use std::path::Path;
 
-use tela::{Response, Scene, Solver};
-use tela_gpu::{GpuOptions, GpuSolver};
+use tela::{Response, Scene, Simulation};
+use tela_gpu::{GpuBackend, GpuOptions};
 use tela_render::{
     compose_side_by_side, save_png, scene_bounds, Camera, ClothMesh, ClothSource, ComposeStyle, PositionLayout,
     RenderOptions, Renderer, SphereShape, View,
@@ -40,7 +40,7 @@ fn pictures(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> Result
     match args.backend {
         Backend::Cpu => {
             let mut solver = make_solver(scene, Backend::Cpu, args.precision)?;
-            let shots = renderer.render_frames(solver.as_mut(), &args.frames, views).map_err(render_failure)?;
+            let shots = renderer.render_frames(&mut solver, &args.frames, views).map_err(render_failure)?;
             let per_frame = views.len();
             Ok(shots.into_iter().enumerate().map(|(k, s)| (s.frame, k % per_frame, s.image)).collect())
         }
@@ -48,10 +48,11 @@ fn pictures(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> Result
             // The solver shares the renderer's device: pictures read its position buffer in place.
             let g = renderer.gpu();
             let ctx = tela_gpu::GpuContext::from_parts(g.device.clone(), g.queue.clone(), g.adapter.get_info());
-            let mut solver =
-                GpuSolver::with_context(scene, ctx, GpuOptions::default()).map_err(|e| Failure::Run(e.to_string()))?;
+            let gpu =
+                GpuBackend::with_context(scene, ctx, GpuOptions::default()).map_err(|e| Failure::Run(e.to_string()))?;
+            let mut solver = Simulation::new(scene, Box::new(gpu));
             let mesh = ClothMesh::from_fabric(solver.fabric());
-            let bounds = scene_bounds(solver.fabric(), solver.sphere().as_ref());
+            let bounds = scene_bounds(solver.fabric(), solver.colliders());
             let cams: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, renderer.aspect())).collect();
             let mut frames = args.frames.clone();
             frames.sort_unstable();
@@ -61,10 +62,12 @@ fn pictures(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> Result
                 while solver.frame() < f {
                     solver.step_frame()?;
                 }
-                let sphere = solver.sphere().as_ref().map(SphereShape::from);
+                let sphere = SphereShape::first_of(solver.colliders());
+                let Some(gpu) = solver.backend().as_any().downcast_ref::<GpuBackend>() else {
+                    return Err(Failure::Run("the GPU simulation has no GPU backend".into()));
+                };
                 for (vi, cam) in cams.iter().enumerate() {
-                    let source =
-                        ClothSource::Buffer { buffer: solver.position_buffers().0, layout: PositionLayout::VEC4 };
+                    let source = ClothSource::Buffer { buffer: gpu.position_buffers().0, layout: PositionLayout::VEC4 };
                     let img = renderer.render_source(&mesh, source, sphere, cam).map_err(render_failure)?;
                     out.push((f, vi, img));
                 }
@@ -108,7 +111,7 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
     let mut columns: Vec<(Response, Vec<Picture>)> = Vec::new();
     for &method in methods {
         let mut s = scene.clone();
-        s.collision.response = method;
+        s.set_response_all(method);
         columns.push((method, pictures(&mut renderer, &s, &args)?));
     }
     let count = columns[0].1.len();

@@ -7,9 +7,9 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Instant;
 
-use tela::export::write_obj;
-use tela::stability::estimate;
-use tela::{run_frames, FrameMetrics, Scene, SceneError, Solver, SolverError};
+use tela::estimate_stability as estimate;
+use tela::write_obj;
+use tela::{ContactFigures, FrameMetrics, Scene, SceneError, Simulation, SolverError};
 
 use crate::backend::make_solver;
 use crate::cli::RunArgs;
@@ -64,7 +64,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let mut last: Option<FrameMetrics> = None;
     let mut worst = Worst::default();
-    let outcome = run_frames(solver.as_mut(), frames, |s, m| {
+    let mut per_collider: Vec<ContactFigures> = Vec::new();
+    let outcome = solver.run_frames(frames, |s, m| {
         writeln!(csv, "{}", m.csv_row())
             .map_err(|e| SolverError::Backend(format!("cannot write {}: {e}", csv_path.display())))?;
         if let Some(dir) = &args.export_obj {
@@ -73,7 +74,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             }
         }
         worst.add(m);
-        last = Some(*m);
+        per_collider.resize(m.colliders.len(), ContactFigures::default());
+        for (w, c) in per_collider.iter_mut().zip(&m.colliders) {
+            *w = w.worst(*c);
+        }
+        last = Some(m.clone());
         bar.inc(1);
         Ok(())
     });
@@ -81,7 +86,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let wall_s = started.elapsed().as_secs_f64();
     csv.flush().map_err(|e| io_failure(&csv_path, e))?;
 
-    export_frame(solver.as_mut(), &args.out.join("final.obj"))?;
+    export_frame(&mut solver, &args.out.join("final.obj"))?;
     let done = solver.frame() - u64::from(outcome.is_err());
     let steps = done * scene.substeps() as u64;
     let record = json!({
@@ -97,6 +102,18 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             "frames_per_s": done as f64 / wall_s,
         },
         "summary": worst.json(last),
+        "colliders": solver.colliders().iter().enumerate().map(|(k, c)| {
+            let w = per_collider.get(k).copied().unwrap_or_default();
+            json!({
+                "name": c.name,
+                "shape": c.kind.name(),
+                "response": c.contact.response.name(),
+                "radius_offset_m": c.contact.offset,
+                "max_point_depth_m": w.max_point_depth_m,
+                "max_face_depth_m": w.max_face_depth_m,
+                "max_points_inside": w.points_inside,
+            })
+        }).collect::<Vec<_>>(),
     });
     let json_path = args.out.join("run.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&record).expect("json"))
@@ -115,7 +132,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn export_frame(solver: &mut dyn Solver, path: &Path) -> Result<(), SolverError> {
+fn export_frame(solver: &mut Simulation, path: &Path) -> Result<(), SolverError> {
     let pos = solver.positions()?;
     let to_err = |e: std::io::Error| SolverError::Backend(format!("cannot write {}: {e}", path.display()));
     let mut f = BufWriter::new(File::create(path).map_err(to_err)?);

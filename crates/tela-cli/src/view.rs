@@ -1,6 +1,6 @@
 //! `tela view`: the live viewer, on either solver.
 
-use tela::{Precision, Solver};
+use tela::Precision;
 use tela_render::view::{self, ViewOptions};
 
 use crate::backend::{make_solver, Backend};
@@ -18,7 +18,7 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
             tela_render::Backend::Cpu => (Backend::Cpu, precision),
             tela_render::Backend::Gpu => (Backend::Gpu, Precision::F32),
         };
-        make_solver(&factory_scene, backend, precision).map(|s| s as Box<dyn Solver>).map_err(|e| match e {
+        make_solver(&factory_scene, backend, precision).map_err(|e| match e {
             Failure::Input(m) | Failure::Run(m) => m,
         })
     });

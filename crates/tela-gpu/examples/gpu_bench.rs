@@ -8,7 +8,7 @@
 //!
 //! Each size is `paper-static` resampled to `size x size` points (same cloth,
 //! same total mass). Where the scene's dt exceeds the stable estimate for that
-//! size (`tela::stability::estimate`), the benchmark uses 0.8 of the estimate
+//! size (`tela::estimate_stability`), the benchmark uses 0.8 of the estimate
 //! and says so. A spring evaluation is one spring at one force stage (RK4: 4
 //! per step); the gathered kernels compute each spring at both ends, so the GPU
 //! does twice that arithmetic.
@@ -16,8 +16,8 @@
 use std::time::Instant;
 
 use serde::Serialize;
-use tela::{Integrator, Scene, Solver};
-use tela_gpu::{AdapterReport, GpuContext, GpuOptions, GpuSolver, KernelPath};
+use tela::{Integrator, Scene, Simulation};
+use tela_gpu::{AdapterReport, GpuBackend, GpuContext, GpuOptions, KernelPath};
 
 #[derive(Serialize)]
 struct Row {
@@ -98,7 +98,7 @@ fn scene_for(size: usize, integrator: Integrator, substeps: Option<u32>) -> Resu
     if let Some(n) = substeps {
         s.solver.substeps = n as i64;
     }
-    let stable = tela::stability::estimate(&s, integrator).dt_max_s;
+    let stable = tela::estimate_stability(&s, integrator).dt_max_s;
     let reduced = s.solver.dt_s > stable;
     if reduced {
         s.solver.dt_s = 0.8 * stable;
@@ -109,11 +109,12 @@ fn scene_for(size: usize, integrator: Integrator, substeps: Option<u32>) -> Resu
 
 fn bench(ctx: &GpuContext, size: usize, path: KernelPath, args: &Args) -> Result<Row, String> {
     let (scene, reduced) = scene_for(size, args.integrator, args.substeps)?;
-    let mut solver = GpuSolver::with_context(&scene, ctx.clone(), GpuOptions { path }).map_err(|e| e.to_string())?;
-    let actual = solver.kernel_path();
+    let backend = GpuBackend::with_context(&scene, ctx.clone(), GpuOptions { path }).map_err(|e| e.to_string())?;
+    let actual = backend.kernel_path();
+    let mut solver = Simulation::new(&scene, Box::new(backend));
     // Warm-up: pipelines are compiled and memory touched before timing.
     solver.step_frame().map_err(|e| e.to_string())?;
-    solver.wait_idle().map_err(|e| e.to_string())?;
+    solver.finish().map_err(|e| e.to_string())?;
     let t = Instant::now();
     let (mut frames, mut in_flight) = (0u64, 0u32);
     while frames == 0 || t.elapsed().as_secs_f64() < args.min_seconds {
@@ -122,11 +123,11 @@ fn bench(ctx: &GpuContext, size: usize, path: KernelPath, args: &Args) -> Result
         // Keep at most a few frames in flight.
         in_flight += 1;
         if in_flight == 4 {
-            solver.wait_idle().map_err(|e| e.to_string())?;
+            solver.finish().map_err(|e| e.to_string())?;
             in_flight = 0;
         }
     }
-    solver.wait_idle().map_err(|e| e.to_string())?;
+    solver.finish().map_err(|e| e.to_string())?;
     let wall_s = t.elapsed().as_secs_f64();
     let finite = solver.metrics().map_err(|e| e.to_string())?.finite;
     let fabric = solver.fabric();

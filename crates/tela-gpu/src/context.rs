@@ -158,7 +158,7 @@ impl AdapterReport {
     }
 }
 
-/// Opens the device a [`crate::GpuSolver::new`] would use and describes it.
+/// Opens the device a [`crate::GpuBackend::new`] would use and describes it.
 pub fn adapter_report() -> Result<AdapterReport, GpuError> {
     Ok(AdapterReport::of(&GpuContext::request()?))
 }

@@ -9,6 +9,8 @@ pub enum GpuError {
     RequestDevice { adapter: String, message: String },
     #[error("the cloth needs {what} of {needed} bytes but `{adapter}` allows {limit}\n  fix: use a smaller grid (cloth.nx, cloth.ny) or a GPU with more memory")]
     TooLarge { what: &'static str, needed: u64, limit: u64, adapter: String },
+    #[error("the GPU backend does not run {what} yet\n  fix: {fix}")]
+    Unsupported { what: String, fix: String },
     #[error("the GPU rejected tela's {what}: {message}\n  fix: this is a bug in tela-gpu or the driver; report it with the output of `tela gpu-info`")]
     Setup { what: String, message: String },
 }

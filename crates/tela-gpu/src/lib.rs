@@ -1,8 +1,8 @@
 //! tela-gpu: tela's mass-spring cloth on wgpu compute shaders (WGSL), the
 //! paper's GPGPU path (SPEC §7).
 //!
-//! - [`GpuSolver`] implements [`tela::Solver`]: same scenes, same physics as
-//!   the CPU reference (`tela::CpuSolver`), f32 on the device with two-float
+//! - [`GpuBackend`] implements [`tela::Backend`]: same scenes, same physics as
+//!   the CPU reference (`tela::CpuBackend`), f32 on the device with two-float
 //!   (hi + lo) positions and velocities (SPEC §3).
 //! - Kernels are in `src/shaders/*.wgsl`, one per phase, named after the
 //!   physics; [`shaders`] says how they compose.
@@ -21,4 +21,4 @@ mod solver;
 
 pub use context::{adapter_report, AdapterReport, GpuContext, LimitsUsed};
 pub use error::GpuError;
-pub use solver::{GpuOptions, GpuSolver, KernelPath, FUSED_MAX_POINTS, FUSED_POINT_STEPS_PER_DISPATCH, GROUP};
+pub use solver::{GpuBackend, GpuOptions, KernelPath, FUSED_MAX_POINTS, FUSED_POINT_STEPS_PER_DISPATCH, GROUP};

@@ -1,6 +1,6 @@
-//! [`GpuSolver`]: the `tela::Solver` on wgpu compute shaders.
+//! [`GpuBackend`]: the `tela::Backend` on wgpu compute shaders.
 //!
-//! Set-up (once, in [`GpuSolver::with_context`]): buffers, the bind group
+//! Set-up (once, in [`GpuBackend::with_context`]): buffers, the bind group
 //! layout, one bind group, and the pipelines of the scene's integrator. A frame
 //! (in `step_frame`):
 //! 1. Writes the frame's [`Params`] (the sphere's start and end centres; each
@@ -14,9 +14,10 @@
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 
-use tela::collide::SphereTrack;
-use tela::cpu::sphere_track;
-use tela::{Fabric, FrameMetrics, Integrator, Precision, Response, Scene, Solver, SolverError, SolverInfo};
+use tela::{
+    Backend, BackendInfo, ColliderAt, ColliderFrame, ContactFigures, Fabric, FrameMetrics, Integrator, PointState,
+    Precision, Response, Scene, Shape, SolverError,
+};
 
 use crate::context::{GpuContext, LimitsUsed};
 use crate::error::GpuError;
@@ -95,16 +96,15 @@ struct Buffers {
 
 /// The cloth on the GPU. See the module docs for what a frame does.
 ///
-/// For a renderer: [`GpuSolver::position_buffers`] are `array<vec4<f32>>` of
+/// For a renderer: [`GpuBackend::position_buffers`] are `array<vec4<f32>>` of
 /// `nx * ny` points in row-major order (`p = j * nx + i`), `xyz` the high and
 /// low parts of the position in m (draw `hi`, or `hi + lo`), `w` of the high
 /// buffer the inverse mass (0 = pinned). They carry `STORAGE | VERTEX |
 /// COPY_SRC` usage and stay the same buffers for the solver's lifetime; use
-/// [`GpuSolver::device`] and [`GpuSolver::queue`] to draw from them without a copy.
-pub struct GpuSolver {
+/// [`GpuBackend::device`] and [`GpuBackend::queue`] to draw from them without a copy.
+pub struct GpuBackend {
     scene: Scene,
     fabric: Fabric,
-    response: Response,
     ctx: GpuContext,
     limits: LimitsUsed,
     buffers: Buffers,
@@ -115,12 +115,10 @@ pub struct GpuSolver {
     step_stride: u64,
     groups: (u32, u32),
     params: Params,
-    sphere: Option<SphereTrack>,
-    sphere_start: Option<SphereTrack>,
     /// Verlet: the acceleration of the current state is in `work`.
     accel_valid: bool,
-    frame: u64,
-    steps: u64,
+    /// Frames submitted since the last reset, for error messages.
+    submitted: u64,
     /// The first device loss or uncaptured error, if any.
     failure: Arc<Mutex<Option<String>>>,
 }
@@ -151,14 +149,36 @@ fn uniform_entry(binding: u32, dynamic: bool, size: u64) -> wgpu::BindGroupLayou
     }
 }
 
-impl GpuSolver {
-    /// Opens the default device ([`GpuContext::request`]) and builds the solver.
-    pub fn new(scene: &Scene) -> Result<GpuSolver, GpuError> {
+/// Whether the kernels handle the scene's colliders: today one sphere with
+/// the paper's two methods.
+fn check_colliders(scene: &Scene) -> Result<(), GpuError> {
+    let all = scene.resolved_colliders();
+    if all.len() > 1 {
+        return Err(GpuError::Unsupported {
+            what: format!("{} colliders", all.len()),
+            fix: "use --backend cpu, or one sphere collider".into(),
+        });
+    }
+    if let Some((name, c)) = all.first() {
+        if c.shape != tela::ShapeKind::Sphere || c.response == Response::Project {
+            return Err(GpuError::Unsupported {
+                what: format!("collider `{name}`: a {} with response {}", c.shape.name(), c.response.name()),
+                fix: "use --backend cpu, or a sphere with response reflect or ray-sphere".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+impl GpuBackend {
+    /// Opens the default device ([`GpuContext::request`]) and builds the backend.
+    pub fn new(scene: &Scene) -> Result<GpuBackend, GpuError> {
         Self::with_context(scene, GpuContext::request()?, GpuOptions::default())
     }
 
-    /// Builds the solver on `ctx`'s device (injected, as in wgpu's examples).
-    pub fn with_context(scene: &Scene, ctx: GpuContext, options: GpuOptions) -> Result<GpuSolver, GpuError> {
+    /// Builds the backend on `ctx`'s device (injected, as in wgpu's examples).
+    pub fn with_context(scene: &Scene, ctx: GpuContext, options: GpuOptions) -> Result<GpuBackend, GpuError> {
+        check_colliders(scene)?;
         let fabric = Fabric::from_scene(scene);
         let n = fabric.points();
         let (nx, ny) = (fabric.nx as u32, fabric.ny as u32);
@@ -391,9 +411,7 @@ impl GpuSolver {
                 ..FamilyGpu::default()
             };
         }
-        let sphere = sphere_track(scene, &fabric);
-        let mut solver = GpuSolver {
-            response: scene.collision.response,
+        let mut solver = GpuBackend {
             scene: scene.clone(),
             limits,
             buffers,
@@ -404,16 +422,13 @@ impl GpuSolver {
             step_stride,
             groups,
             params,
-            sphere_start: sphere.clone(),
-            sphere,
             accel_valid: false,
-            frame: 0,
-            steps: 0,
+            submitted: 0,
             failure,
             fabric,
             ctx,
         };
-        solver.reset();
+        solver.rest();
         Ok(solver)
     }
 
@@ -456,7 +471,7 @@ impl GpuSolver {
     }
 
     fn lost(&self, message: String) -> SolverError {
-        SolverError::DeviceLost { frame: self.frame, message }
+        SolverError::DeviceLost { frame: self.submitted, message }
     }
 
     /// The recorded device loss or GPU error, as an error.
@@ -468,19 +483,21 @@ impl GpuSolver {
         }
     }
 
-    fn write_params(&mut self, start: Option<[f64; 3]>, end: Option<[f64; 3]>) {
+    /// Writes the frame's [`Params`]: the sphere (if any) moving from `start`
+    /// to `end`, seen by metrics at `end`.
+    fn write_params(&mut self, sphere: Option<(&Shape, &tela::ContactModel, [f64; 3], [f64; 3])>) {
         let p = &mut self.params;
-        p.response = match self.response {
-            Response::Reflect => 0,
-            Response::RaySphere => 1,
-        };
-        if let (Some(track), Some(start), Some(end)) = (&self.sphere, start, end) {
+        if let Some((&Shape::Sphere { radius }, contact, start, end)) = sphere {
+            p.response = match contact.response {
+                Response::Reflect => RESPONSE_REFLECT,
+                _ => RESPONSE_RAY_SPHERE,
+            };
             p.has_sphere = 1;
             (p.sphere_start_hi, p.sphere_start_lo) = split3(start);
             p.sphere_delta = std::array::from_fn(|k| (end[k] - start[k]) as f32);
-            p.collision_radius = track.collision_radius() as f32;
-            p.radius = track.radius as f32;
-            (p.metrics_center_hi, p.metrics_center_lo) = split3(track.center);
+            p.collision_radius = (radius + contact.offset) as f32;
+            p.radius = radius as f32;
+            (p.metrics_center_hi, p.metrics_center_lo) = split3(end);
         } else {
             p.has_sphere = 0;
         }
@@ -594,13 +611,66 @@ fn record(failure: &Mutex<Option<String>>, message: String) {
     }
 }
 
-impl Solver for GpuSolver {
-    fn info(&self) -> SolverInfo {
-        SolverInfo {
+impl GpuBackend {
+    /// The cloth at rest, zero velocity, scratch cleared.
+    fn rest(&mut self) {
+        let zero = vec![[0.0; 3]; self.fabric.points()];
+        let rest = PointState {
+            pos_hi: self.fabric.rest_positions.iter().map(|p| split3(*p).0.map(f64::from)).collect(),
+            pos_lo: self.fabric.rest_positions.iter().map(|p| split3(*p).1.map(f64::from)).collect(),
+            vel_hi: zero.clone(),
+            vel_lo: zero,
+            verlet_accel: None,
+        };
+        self.upload(&rest);
+        self.submitted = 0;
+    }
+
+    /// Writes every point's state; the inverse mass rides in `pos_hi.w`.
+    fn upload(&mut self, s: &PointState) {
+        let v4 = |v: &[f64; 3], w: f32| [v[0] as f32, v[1] as f32, v[2] as f32, w];
+        let hi: Vec<[f32; 4]> = s.pos_hi.iter().zip(&self.fabric.inv_mass).map(|(p, &w)| v4(p, w as f32)).collect();
+        let lo: Vec<[f32; 4]> = s.pos_lo.iter().map(|p| v4(p, 0.0)).collect();
+        let vel: Vec<[f32; 4]> = s.vel_hi.iter().chain(&s.vel_lo).map(|v| v4(v, 0.0)).collect();
+        let q = &self.ctx.queue;
+        q.write_buffer(&self.buffers.pos_hi, 0, bytemuck::cast_slice(&hi));
+        q.write_buffer(&self.buffers.pos_lo, 0, bytemuck::cast_slice(&lo));
+        q.write_buffer(&self.buffers.vel, 0, bytemuck::cast_slice(&vel));
+        let mut encoder = self.encoder();
+        encoder.clear_buffer(&self.buffers.work, 0, None);
+        q.submit([encoder.finish()]);
+        self.accel_valid = false;
+        if let Some(a) = &s.verlet_accel {
+            let acc: Vec<[f32; 4]> = a.iter().map(|v| v4(v, 0.0)).collect();
+            let at = WORK_SUM_V * self.fabric.points() as u64 * POINT_BYTES;
+            q.write_buffer(&self.buffers.work, at, bytemuck::cast_slice(&acc));
+            self.accel_valid = true;
+        }
+    }
+
+    /// Region `region` of `buffer`, n points of vec4, each as its three f32s.
+    fn read_region(&self, buffer: &wgpu::Buffer, region: u64) -> Result<Vec<[f64; 3]>, SolverError> {
+        let n = self.fabric.points();
+        let bytes = n as u64 * POINT_BYTES;
+        let mut encoder = self.encoder();
+        encoder.copy_buffer_to_buffer(buffer, region * bytes, &self.buffers.readback, 0, bytes);
+        let raw = self.submit_and_map(encoder, bytes)?;
+        let f: &[f32] = bytemuck::cast_slice(&raw);
+        Ok((0..n).map(|p| std::array::from_fn(|d| f[4 * p + d] as f64)).collect())
+    }
+}
+
+/// Where the per-stage and fused kernels keep Verlet's acceleration (WORK_SUM_V in cloth.wgsl).
+const WORK_SUM_V: u64 = 5;
+/// `RESPONSE_*` in cloth.wgsl.
+const RESPONSE_REFLECT: u32 = 0;
+const RESPONSE_RAY_SPHERE: u32 = 1;
+
+impl Backend for GpuBackend {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
             backend: "gpu".into(),
             precision: Precision::F32,
-            integrator: self.scene.solver.integrator,
-            response: self.response,
             threads: match self.path {
                 KernelPath::FusedSmallCloth => 256,
                 _ => self.fabric.points(),
@@ -615,24 +685,11 @@ impl Solver for GpuSolver {
             ),
         }
     }
-    fn scene(&self) -> &Scene {
-        &self.scene
-    }
-    fn fabric(&self) -> &Fabric {
-        &self.fabric
-    }
-    fn frame(&self) -> u64 {
-        self.frame
-    }
-    fn time_s(&self) -> f64 {
-        self.steps as f64 * self.scene.solver.dt_s
-    }
 
-    fn step_frame(&mut self) -> Result<(), SolverError> {
+    fn step_frame(&mut self, colliders: &[ColliderFrame]) -> Result<(), SolverError> {
         self.check()?;
-        let start = self.sphere.as_ref().map(|t| t.center);
-        let end = self.sphere.as_ref().map(|t| t.frame_end());
-        self.write_params(start, end);
+        let sphere = colliders.first().map(|c| (&c.shape, &c.contact, c.start.translation, c.end.translation));
+        self.write_params(sphere);
         let mut encoder = self.encoder();
         {
             let mut pass = encoder
@@ -642,12 +699,8 @@ impl Solver for GpuSolver {
         self.ctx.queue.submit([encoder.finish()]);
         // Frees finished work without waiting for this frame.
         self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| self.lost(e.to_string()))?;
-        if let Some(t) = &mut self.sphere {
-            t.finish_frame();
-        }
         self.accel_valid = true;
-        self.frame += 1;
-        self.steps += self.scene.substeps() as u64;
+        self.submitted += 1;
         self.check()
     }
 
@@ -655,9 +708,34 @@ impl Solver for GpuSolver {
         self.wait_idle()
     }
 
-    fn metrics(&mut self) -> Result<FrameMetrics, SolverError> {
-        let c = self.sphere.as_ref().map(|t| t.center);
-        self.write_params(c, c);
+    fn reset(&mut self) -> Result<(), SolverError> {
+        self.rest();
+        self.check()
+    }
+
+    fn read_points(&mut self) -> Result<PointState, SolverError> {
+        Ok(PointState {
+            pos_hi: self.read_region(&self.buffers.pos_hi, 0)?,
+            pos_lo: self.read_region(&self.buffers.pos_lo, 0)?,
+            vel_hi: self.read_region(&self.buffers.vel, 0)?,
+            vel_lo: self.read_region(&self.buffers.vel, 1)?,
+            verlet_accel: if self.accel_valid && self.scene.solver.integrator == Integrator::Verlet {
+                Some(self.read_region(&self.buffers.work, WORK_SUM_V)?)
+            } else {
+                None
+            },
+        })
+    }
+
+    fn write_points(&mut self, s: &PointState) -> Result<(), SolverError> {
+        self.upload(s);
+        self.check()
+    }
+
+    fn metrics(&mut self, colliders: &[ColliderAt]) -> Result<FrameMetrics, SolverError> {
+        let contact = tela::ContactModel { response: Response::Reflect, offset: 0.0, restitution: 0.0, friction: 0.0 };
+        let sphere = colliders.first().map(|c| (&c.shape, &contact, c.pose.translation, c.pose.translation));
+        self.write_params(sphere);
         let mut encoder = self.encoder();
         {
             let mut pass = encoder
@@ -668,25 +746,22 @@ impl Solver for GpuSolver {
         encoder.copy_buffer_to_buffer(&self.buffers.partials, 0, &self.buffers.readback, 0, bytes);
         let raw = self.submit_and_map(encoder, bytes)?;
         let parts: &[MetricsPartial] = bytemuck::cast_slice(&raw);
-        let mut m = FrameMetrics {
-            frame: self.frame,
-            time_s: self.time_s(),
-            max_strain: f64::NEG_INFINITY,
-            ..Default::default()
-        };
+        let mut m = FrameMetrics { max_strain: f64::NEG_INFINITY, ..Default::default() };
         let mut non_finite = 0u64;
         let mut elastic = 0.0;
         let mut gravitational = 0.0;
+        let mut contact = ContactFigures::default();
         for q in parts {
-            m.max_point_depth_m = m.max_point_depth_m.max(q.max_point_depth as f64);
-            m.max_face_depth_m = m.max_face_depth_m.max(q.max_face_depth as f64);
-            m.points_inside += q.points_inside as u64;
+            contact.max_point_depth_m = contact.max_point_depth_m.max(q.max_point_depth as f64);
+            contact.max_face_depth_m = contact.max_face_depth_m.max(q.max_face_depth as f64);
+            contact.points_inside += q.points_inside as u64;
             m.kinetic_j += q.kinetic as f64;
             gravitational += q.gravitational as f64;
             elastic += q.elastic as f64;
             m.max_strain = m.max_strain.max(q.max_strain as f64);
             non_finite += q.non_finite as u64;
         }
+        m.set_contacts(if colliders.is_empty() { Vec::new() } else { vec![contact] });
         m.potential_j = gravitational + elastic;
         m.finite = non_finite == 0;
         Ok(m)
@@ -702,41 +777,7 @@ impl Solver for GpuSolver {
         self.read_pairs((v, 0), (v, 1))
     }
 
-    fn sphere(&self) -> Option<SphereTrack> {
-        self.sphere.clone()
-    }
-
-    fn set_response(&mut self, response: Response) {
-        self.response = response;
-    }
-
-    fn set_sphere_center(&mut self, center: [f64; 3]) {
-        if let Some(t) = &mut self.sphere {
-            t.set_center(center);
-        }
-    }
-
-    fn reset(&mut self) {
-        let (hi, lo): (Vec<[f32; 4]>, Vec<[f32; 4]>) = self
-            .fabric
-            .rest_positions
-            .iter()
-            .zip(&self.fabric.inv_mass)
-            .map(|(p, &w)| {
-                let (h, l) = split3(*p);
-                ([h[0], h[1], h[2], w as f32], [l[0], l[1], l[2], 0.0])
-            })
-            .unzip();
-        let q = &self.ctx.queue;
-        q.write_buffer(&self.buffers.pos_hi, 0, bytemuck::cast_slice(&hi));
-        q.write_buffer(&self.buffers.pos_lo, 0, bytemuck::cast_slice(&lo));
-        let mut encoder = self.encoder();
-        encoder.clear_buffer(&self.buffers.vel, 0, None);
-        encoder.clear_buffer(&self.buffers.work, 0, None);
-        q.submit([encoder.finish()]);
-        self.sphere = self.sphere_start.clone();
-        self.accel_valid = false;
-        self.frame = 0;
-        self.steps = 0;
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }

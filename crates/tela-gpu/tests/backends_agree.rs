@@ -20,15 +20,14 @@
 mod common;
 
 use common::*;
-use tela::{Integrator, Response, Scene, Solver};
+use tela::{Integrator, Response, Scene, Simulation};
 use tela_gpu::KernelPath;
 
 const TOL_M: f64 = 2e-7;
 
 /// Points within 1 mm of the collision sphere at the end: proof of contact.
-fn assert_contact(solver: &mut dyn Solver) {
-    let track = solver.sphere().expect("scene has a sphere");
-    let (c, big_r) = (track.center, track.collision_radius());
+fn assert_contact(solver: &mut Simulation) {
+    let (c, _, big_r) = sphere_of(solver);
     let near = solver
         .positions()
         .expect("positions")
@@ -43,9 +42,9 @@ fn agree(name: &str, scene: &Scene, frames: u64, path: KernelPath) {
     let mut cpu = cpu64(scene);
     let mut cpu32 = cpu32(scene);
     run(&mut gpu, frames);
-    run(cpu.as_mut(), frames);
-    run(cpu32.as_mut(), frames);
-    assert_contact(cpu.as_mut());
+    run(&mut cpu, frames);
+    run(&mut cpu32, frames);
+    assert_contact(&mut cpu);
     let reference = cpu.positions().expect("cpu positions");
     let d = max_distance(&gpu.positions().expect("gpu positions"), &reference);
     let d32 = max_distance(&cpu32.positions().expect("cpu f32 positions"), &reference);
@@ -116,7 +115,7 @@ fn reset_replays_the_same_run() {
     let mut gpu = gpu(&scene, KernelPath::Auto);
     run(&mut gpu, 3);
     let first = gpu.positions().expect("positions");
-    gpu.reset();
+    gpu.reset().expect("reset");
     assert_eq!(gpu.frame(), 0);
     run(&mut gpu, 3);
     assert_eq!(gpu.positions().expect("positions"), first, "a reset run must repeat bit for bit");

@@ -4,8 +4,7 @@
 mod common;
 
 use common::*;
-use tela::metrics::{compute, SphereAt};
-use tela::{Response, Solver};
+use tela::{compute_metrics as compute, Response};
 use tela_gpu::KernelPath;
 
 #[test]
@@ -25,10 +24,10 @@ fn gpu_metrics_equal_cpu_metrics_on_the_same_positions() {
         let g = gpu.metrics().expect("gpu metrics");
         let pos = gpu.positions().expect("positions");
         let vel = gpu.velocities().expect("velocities");
-        let track = gpu.sphere().expect("sphere");
-        let sphere = SphereAt { center: track.center, radius: track.radius };
+        let (center, radius, _) = sphere_of(&gpu);
+        let at: Vec<tela::ColliderAt> = gpu.colliders().iter().map(|c| c.at()).collect();
         let fabric = gpu.fabric().clone();
-        let c = compute(&fabric, scene.solver.gravity_m_s2, &pos, &vel, Some(sphere));
+        let c = compute(&fabric, scene.solver.gravity_m_s2, &pos, &vel, &at);
 
         // Depths: the GPU works in f32 coordinates relative to the centre (0.3 m
         // at 6e-8 relative: 2e-8 m), then a length: 1e-7 m covers both.
@@ -38,11 +37,8 @@ fn gpu_metrics_equal_cpu_metrics_on_the_same_positions() {
         let band = pos
             .iter()
             .filter(|p| {
-                let d = ((p[0] - sphere.center[0]).powi(2)
-                    + (p[1] - sphere.center[1]).powi(2)
-                    + (p[2] - sphere.center[2]).powi(2))
-                .sqrt();
-                (d - sphere.radius).abs() < 1e-7
+                let d = ((p[0] - center[0]).powi(2) + (p[1] - center[1]).powi(2) + (p[2] - center[2]).powi(2)).sqrt();
+                (d - radius).abs() < 1e-7
             })
             .count() as u64;
         assert!(

@@ -7,7 +7,7 @@
 mod common;
 
 use common::*;
-use tela::{Scene, Solver};
+use tela::Scene;
 use tela_gpu::KernelPath;
 
 const TARGET_M: f64 = 1e-4;

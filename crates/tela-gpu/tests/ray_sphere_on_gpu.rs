@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use tela::{Response, Scene, Solver};
+use tela::{Response, Scene};
 use tela_gpu::KernelPath;
 
 /// Deepest point inside r over a run, from the GPU's metrics every frame and
@@ -19,12 +19,10 @@ fn deepest(scene: &Scene, frames: u64, path: KernelPath) -> (f64, u64) {
         depth = depth.max(m.max_point_depth_m);
         inside = inside.max(m.points_inside);
     }
-    let track = gpu.sphere().expect("sphere");
+    let (c, r, _) = sphere_of(&gpu);
     for p in gpu.positions().expect("positions") {
-        let d =
-            ((p[0] - track.center[0]).powi(2) + (p[1] - track.center[1]).powi(2) + (p[2] - track.center[2]).powi(2))
-                .sqrt();
-        depth = depth.max(track.radius - d);
+        let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
+        depth = depth.max(r - d);
     }
     (depth, inside)
 }

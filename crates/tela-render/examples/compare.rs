@@ -18,8 +18,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for response in tela::Response::ALL {
         let mut s = scene.clone();
         s.collision.response = response;
-        let mut solver = tela::cpu_solver(&s, tela::Precision::F64);
-        columns.push((response, renderer.render_frames(solver.as_mut(), &frames, &[view])?));
+        let mut solver = tela::Simulation::cpu(&s, tela::Precision::F64);
+        columns.push((response, renderer.render_frames(&mut solver, &frames, &[view])?));
     }
     for (k, f) in frames.iter().enumerate() {
         let panels: Vec<(String, image::RgbaImage)> =

@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::path::PathBuf::from(arg(4, "/tmp/tela-render"));
     let repeats: usize = arg(5, "0").parse()?;
 
-    let mut solver = tela::cpu_solver(&scene, tela::Precision::F64);
+    let mut solver = tela::Simulation::cpu(&scene, tela::Precision::F64);
     let t = Instant::now();
     let mut renderer = Renderer::headless(w, h)?;
     eprintln!(
@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t.elapsed().as_secs_f64()
     );
     let t = Instant::now();
-    let pics = renderer.render_frames(solver.as_mut(), &frames, &views)?;
+    let pics = renderer.render_frames(&mut solver, &frames, &views)?;
     eprintln!(
         "simulated to frame {} and drew {} pictures in {:.2} s",
         solver.frame(),
@@ -44,8 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{}", path.display());
     }
     if repeats > 0 {
-        let snap = Snapshot::from_solver(solver.as_mut())?;
-        let bounds = scene_bounds(solver.fabric(), solver.sphere().as_ref());
+        let snap = Snapshot::from_simulation(&mut solver)?;
+        let bounds = scene_bounds(solver.fabric(), solver.colliders());
         let cam = Camera::framing(views[0], &bounds, w as f32 / h as f32);
         renderer.render(&snap, &cam)?; // warm-up
         let mut ms: Vec<f64> = (0..repeats)

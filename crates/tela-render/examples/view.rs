@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let scene = tela::Scene::load(&scene_name)?;
     let factory: tela_render::SolverFactory = Box::new(move |b| match b {
-        Backend::Cpu => Ok(tela::cpu_solver(&scene, precision) as Box<dyn tela::Solver>),
+        Backend::Cpu => Ok(tela::Simulation::cpu(&scene, precision)),
         Backend::Gpu => Err("this example has the CPU solver only".into()),
     });
     let mut opts = ViewOptions::new(factory);

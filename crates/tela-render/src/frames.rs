@@ -1,7 +1,7 @@
 //! Pictures of chosen frames of a run, simulated once in order.
 
 use image::RgbaImage;
-use tela::Solver;
+use tela::Simulation;
 
 use crate::camera::{Camera, View};
 use crate::error::RenderError;
@@ -21,7 +21,7 @@ pub struct RenderedFrame {
 /// on a new headless renderer of `size` (width, height) pixels.
 /// See [`Renderer::render_frames`].
 pub fn render_frames(
-    solver: &mut dyn Solver,
+    solver: &mut Simulation,
     frames: &[u64],
     views: &[View],
     size: (u32, u32),
@@ -43,7 +43,7 @@ impl Renderer {
     /// Pictures come back in frame order, and within a frame in `views` order.
     pub fn render_frames(
         &mut self,
-        solver: &mut dyn Solver,
+        solver: &mut Simulation,
         frames: &[u64],
         views: &[View],
     ) -> Result<Vec<RenderedFrame>, RenderError> {
@@ -51,17 +51,16 @@ impl Renderer {
         wanted.sort_unstable();
         wanted.dedup();
         if wanted.first().is_some_and(|&f| f < solver.frame()) {
-            solver.reset();
+            solver.reset()?;
         }
-        let sphere = solver.sphere();
-        let bounds = scene_bounds(solver.fabric(), sphere.as_ref());
+        let bounds = scene_bounds(solver.fabric(), solver.colliders());
         let cameras: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, self.aspect())).collect();
         let mut out = Vec::with_capacity(wanted.len() * views.len());
         for f in wanted {
             while solver.frame() < f {
                 solver.step_frame()?;
             }
-            let snap = Snapshot::from_solver(solver)?;
+            let snap = Snapshot::from_simulation(solver)?;
             for (view, cam) in views.iter().zip(&cameras) {
                 out.push(RenderedFrame { frame: f, view: *view, image: self.render(&snap, cam)? });
             }

@@ -16,8 +16,8 @@
 //! ```no_run
 //! use tela_render::{Camera, Renderer, Snapshot, View};
 //! let scene = tela::Scene::load("paper-static")?;
-//! let mut solver = tela::cpu_solver(&scene, tela::Precision::F64);
-//! let pictures = tela_render::render_frames(solver.as_mut(), &[0, 150], &[View::Front], (640, 360))?;
+//! let mut solver = tela::Simulation::cpu(&scene, tela::Precision::F64);
+//! let pictures = tela_render::render_frames(&mut solver, &[0, 150], &[View::Front], (640, 360))?;
 //! pictures[1].image.save("frame_0150.png")?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

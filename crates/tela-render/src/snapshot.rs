@@ -1,7 +1,7 @@
 //! What a picture shows: the cloth's grid and positions, and the sphere.
 
 use glam::Vec3;
-use tela::{Fabric, Solver, SphereTrack};
+use tela::{Collider, Fabric, Shape, Simulation};
 
 use crate::camera::Bounds;
 use crate::error::RenderError;
@@ -15,9 +15,15 @@ pub struct SphereShape {
     pub radius: f32,
 }
 
-impl From<&SphereTrack> for SphereShape {
-    fn from(s: &SphereTrack) -> Self {
-        Self { center: s.center.map(|x| x as f32), radius: s.radius as f32 }
+impl SphereShape {
+    /// The first sphere among `colliders`, where it stands now.
+    pub fn first_of(colliders: &[Collider]) -> Option<SphereShape> {
+        colliders.iter().find_map(|c| match c.shape {
+            Shape::Sphere { radius } => {
+                Some(SphereShape { center: c.pose().translation.map(|x| x as f32), radius: radius as f32 })
+            }
+            _ => None,
+        })
     }
 }
 
@@ -83,19 +89,18 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    /// The solver's current state (reads its positions back once).
-    pub fn from_solver(solver: &mut dyn Solver) -> Result<Self, RenderError> {
-        let positions = solver.positions()?;
-        let sphere = solver.sphere();
-        Ok(Self::from_fabric(solver.fabric(), &positions, sphere.as_ref()))
+    /// The simulation's current state (reads its positions back once).
+    pub fn from_simulation(sim: &mut Simulation) -> Result<Self, RenderError> {
+        let positions = sim.positions()?;
+        Ok(Self::from_fabric(sim.fabric(), &positions, sim.colliders()))
     }
 
-    /// A snapshot of `fabric` at `positions` (f64, as solvers report them).
-    pub fn from_fabric(fabric: &Fabric, positions: &[[f64; 3]], sphere: Option<&SphereTrack>) -> Self {
+    /// A snapshot of `fabric` at `positions` (f64, as backends report them).
+    pub fn from_fabric(fabric: &Fabric, positions: &[[f64; 3]], colliders: &[Collider]) -> Self {
         Self {
             mesh: ClothMesh::from_fabric(fabric),
             positions: positions.iter().map(|p| p.map(|x| x as f32)).collect(),
-            sphere: sphere.map(SphereShape::from),
+            sphere: SphereShape::first_of(colliders),
         }
     }
 
@@ -122,8 +127,8 @@ pub fn ground_height(bounds: &Bounds) -> f32 {
 /// The box a whole run of a scene is framed by, so that every frame (and every
 /// response method) of a run is seen by the same camera: the cloth at rest, the
 /// sphere at its start, and the ground under them (y = 0, or lower if either reaches below it).
-pub fn scene_bounds(fabric: &Fabric, sphere: Option<&SphereTrack>) -> Bounds {
-    let rest = Snapshot::from_fabric(fabric, &fabric.rest_positions, sphere);
+pub fn scene_bounds(fabric: &Fabric, colliders: &[Collider]) -> Bounds {
+    let rest = Snapshot::from_fabric(fabric, &fabric.rest_positions, colliders);
     let mut b = rest.bounds();
     let c = b.center();
     b.include(Vec3::new(c.x, ground_height(&b), c.z));

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use glam::{Vec2, Vec3, Vec4Swizzles};
 use image::RgbaImage;
-use tela::{Response, Solver};
+use tela::{Response, Simulation};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -72,7 +72,7 @@ impl Backend {
 }
 
 /// Makes a solver for a backend; an `Err` is shown to the user and the current solver kept.
-pub type SolverFactory = Box<dyn FnMut(Backend) -> Result<Box<dyn Solver>, String>>;
+pub type SolverFactory = Box<dyn FnMut(Backend) -> Result<Simulation, String>>;
 
 /// What the viewer does. Make it with [`ViewOptions::new`], then change fields.
 pub struct ViewOptions {
@@ -235,7 +235,7 @@ struct Stats {
 
 struct App {
     opts: ViewOptions,
-    solver: Box<dyn Solver>,
+    solver: Simulation,
     backend: Backend,
     mesh: ClothMesh,
     positions: Vec<[f32; 3]>,
@@ -270,8 +270,7 @@ impl App {
         let solver = (opts.factory)(backend)
             .map_err(|e| RenderError::BadInput(format!("cannot make the {} solver: {e}", backend.name())))?;
         let mesh = ClothMesh::from_fabric(solver.fabric());
-        let sphere = solver.sphere();
-        let bounds = scene_bounds(solver.fabric(), sphere.as_ref());
+        let bounds = scene_bounds(solver.fabric(), solver.colliders());
         let aspect = opts.size.0 as f32 / opts.size.1.max(1) as f32;
         let orbit = Orbit::from_camera(&Camera::framing(opts.view, &bounds, aspect));
         Ok(App {
@@ -418,7 +417,7 @@ impl App {
         let pos = self.solver.positions()?;
         self.positions.clear();
         self.positions.extend(pos.iter().map(|p| p.map(|x| x as f32)));
-        let sphere = self.solver.sphere().as_ref().map(SphereShape::from);
+        let sphere = SphereShape::first_of(self.solver.colliders());
         let camera = self.camera();
         let last = self.opts.frames.is_some_and(|n| self.solver.frame() >= n);
         let want_shot = last && self.opts.screenshot.is_some();
@@ -502,15 +501,18 @@ impl App {
                     self.step_once = true;
                 }
                 "r" => {
-                    self.solver.reset();
+                    if let Err(e) = self.solver.reset() {
+                        self.message = Some(format!("reset failed: {e}"));
+                    }
                     self.message = Some("reset".into());
                 }
                 "m" => {
                     let next = match self.solver.info().response {
                         Response::Reflect => Response::RaySphere,
-                        Response::RaySphere => Response::Reflect,
+                        Response::RaySphere => Response::Project,
+                        Response::Project => Response::Reflect,
                     };
-                    self.solver.set_response(next);
+                    self.solver.set_response_all(next);
                     self.message = Some(format!("response: {}", next.name()));
                 }
                 "b" => self.switch_backend(),
@@ -524,7 +526,7 @@ impl App {
                         "5" => View::Below,
                         _ => View::Default,
                     };
-                    let bounds = scene_bounds(self.solver.fabric(), self.solver.sphere().as_ref());
+                    let bounds = scene_bounds(self.solver.fabric(), self.solver.colliders());
                     let aspect = self.gfx.as_ref().map_or(16.0 / 9.0, |g| g.renderer.aspect());
                     self.orbit = Orbit::from_camera(&Camera::framing(view, &bounds, aspect));
                 }
@@ -539,7 +541,7 @@ impl App {
         let response = self.solver.info().response;
         match (self.opts.factory)(next) {
             Ok(mut s) => {
-                s.set_response(response);
+                s.set_response_all(response);
                 self.mesh = ClothMesh::from_fabric(s.fabric());
                 self.solver = s;
                 self.backend = next;
@@ -618,7 +620,7 @@ impl ApplicationHandler for App {
                     }
                     Some(Drag::Sphere { point, normal }) => {
                         if let Some(hit) = self.cursor_on_plane(point, normal) {
-                            self.solver.set_sphere_center(hit.as_dvec3().to_array());
+                            self.solver.set_collider_position(0, hit.as_dvec3().to_array());
                         }
                     }
                     None => {}
@@ -627,11 +629,11 @@ impl ApplicationHandler for App {
             WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
                 self.dragging = match state {
                     ElementState::Released => None,
-                    ElementState::Pressed => match self.solver.sphere() {
+                    ElementState::Pressed => match self.solver.colliders().first() {
                         Some(s) if self.modifiers.shift_key() => {
                             let c = self.camera();
                             Some(Drag::Sphere {
-                                point: glam::DVec3::from(s.center).as_vec3(),
+                                point: glam::DVec3::from(s.pose().translation).as_vec3(),
                                 normal: (c.target - c.eye).normalize(),
                             })
                         }

@@ -4,7 +4,8 @@
 mod common;
 
 use common::*;
-use tela::Solver;
+use std::sync::{Arc, Mutex};
+
 use tela_render::{scene_bounds, Camera, ClothSource, PositionLayout, RenderOptions, Renderer, Snapshot, View};
 use wgpu::util::DeviceExt;
 
@@ -18,8 +19,8 @@ fn renderer() -> Renderer {
 fn paper_camera(view: View) -> Camera {
     let scene = quick_paper_static();
     let fabric = tela::Fabric::from_scene(&scene);
-    let sphere = tela::cpu::sphere_track(&scene, &fabric);
-    Camera::framing(view, &scene_bounds(&fabric, sphere.as_ref()), W as f32 / H as f32)
+    let colliders = tela::scene_colliders(&scene, fabric.structural_rest_m());
+    Camera::framing(view, &scene_bounds(&fabric, &colliders), W as f32 / H as f32)
 }
 
 /// Share of the picture that paper-static's 1 m x 1 m cloth would cover seen
@@ -81,8 +82,8 @@ fn smooth_normals_follow_the_surface() {
 #[test]
 fn paper_static_start_shows_the_cloth_above_a_visible_sphere() {
     let mut r = renderer();
-    let mut solver = tela::cpu_solver(&quick_paper_static(), tela::Precision::F64);
-    let snap = Snapshot::from_solver(solver.as_mut()).unwrap();
+    let mut solver = tela::Simulation::cpu(&quick_paper_static(), tela::Precision::F64);
+    let snap = Snapshot::from_simulation(&mut solver).unwrap();
     let img = r.render(&snap, &paper_camera(View::Side)).unwrap();
     let (sphere, (sx, sy)) = coverage(&img, Class::Sphere);
     let (front, (_, fy)) = coverage(&img, Class::Front);
@@ -219,35 +220,29 @@ fn checker_shows_on_the_cloth_and_can_be_switched_off() {
     );
 }
 
-/// Counts the steps a solver takes.
+/// Counts the frames a backend steps and its resets.
 struct Counting {
-    inner: Box<dyn Solver + Send>,
-    steps: u64,
-    resets: u64,
+    inner: Box<dyn tela::Backend>,
+    counts: Arc<Mutex<(u64, u64)>>,
 }
 
-impl Solver for Counting {
-    fn info(&self) -> tela::SolverInfo {
+impl tela::Backend for Counting {
+    fn info(&self) -> tela::BackendInfo {
         self.inner.info()
     }
-    fn scene(&self) -> &tela::Scene {
-        self.inner.scene()
+    fn step_frame(&mut self, colliders: &[tela::ColliderFrame]) -> Result<(), tela::SolverError> {
+        self.counts.lock().unwrap().0 += 1;
+        self.inner.step_frame(colliders)
     }
-    fn fabric(&self) -> &tela::Fabric {
-        self.inner.fabric()
+    fn reset(&mut self) -> Result<(), tela::SolverError> {
+        self.counts.lock().unwrap().1 += 1;
+        self.inner.reset()
     }
-    fn frame(&self) -> u64 {
-        self.inner.frame()
+    fn read_points(&mut self) -> Result<tela::PointState, tela::SolverError> {
+        self.inner.read_points()
     }
-    fn time_s(&self) -> f64 {
-        self.inner.time_s()
-    }
-    fn step_frame(&mut self) -> Result<(), tela::SolverError> {
-        self.steps += 1;
-        self.inner.step_frame()
-    }
-    fn metrics(&mut self) -> Result<tela::FrameMetrics, tela::SolverError> {
-        self.inner.metrics()
+    fn write_points(&mut self, s: &tela::PointState) -> Result<(), tela::SolverError> {
+        self.inner.write_points(s)
     }
     fn positions(&mut self) -> Result<Vec<[f64; 3]>, tela::SolverError> {
         self.inner.positions()
@@ -255,18 +250,11 @@ impl Solver for Counting {
     fn velocities(&mut self) -> Result<Vec<[f64; 3]>, tela::SolverError> {
         self.inner.velocities()
     }
-    fn sphere(&self) -> Option<tela::SphereTrack> {
-        self.inner.sphere()
+    fn metrics(&mut self, c: &[tela::ColliderAt]) -> Result<tela::FrameMetrics, tela::SolverError> {
+        self.inner.metrics(c)
     }
-    fn set_response(&mut self, response: tela::Response) {
-        self.inner.set_response(response)
-    }
-    fn set_sphere_center(&mut self, center: [f64; 3]) {
-        self.inner.set_sphere_center(center)
-    }
-    fn reset(&mut self) {
-        self.resets += 1;
-        self.inner.reset()
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 
@@ -275,7 +263,9 @@ fn render_frames_simulates_each_frame_once_in_order() {
     let mut scene = quick_paper_static();
     scene.cloth.nx = 8;
     scene.cloth.ny = 8;
-    let mut s = Counting { inner: tela::cpu_solver(&scene, tela::Precision::F64), steps: 0, resets: 0 };
+    let counts = Arc::new(Mutex::new((0, 0)));
+    let inner = tela::cpu_backend(&scene, tela::Precision::F64);
+    let mut s = tela::Simulation::new(&scene, Box::new(Counting { inner, counts: counts.clone() }));
     let mut r = Renderer::headless(64, 48).unwrap_or_else(|e| panic!("{e}"));
     let pics = r.render_frames(&mut s, &[5, 2, 5, 0], &[View::Front, View::Back]).unwrap();
     let got: Vec<(u64, View)> = pics.iter().map(|p| (p.frame, p.view)).collect();
@@ -283,10 +273,10 @@ fn render_frames_simulates_each_frame_once_in_order() {
         got,
         [(0, View::Front), (0, View::Back), (2, View::Front), (2, View::Back), (5, View::Front), (5, View::Back)]
     );
-    assert_eq!((s.steps, s.resets), (5, 0), "5 frames need 5 steps and no reset");
+    assert_eq!(*counts.lock().unwrap(), (5, 0), "5 frames need 5 steps and no reset");
     assert!(pics.iter().all(|p| p.image.dimensions() == (64, 48)));
     // Asking for an earlier frame resets once, then steps up to it.
     let pics = r.render_frames(&mut s, &[1, 3], &[View::Side]).unwrap();
     assert_eq!(pics.len(), 2);
-    assert_eq!((s.steps, s.resets), (8, 1));
+    assert_eq!(*counts.lock().unwrap(), (8, 1));
 }

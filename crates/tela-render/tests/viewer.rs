@@ -49,7 +49,7 @@ fn viewer_runs_60_frames_under_xvfb_and_its_screenshot_shows_the_cloth() {
     let _ = std::fs::remove_file(&shot);
     let scene = quick_paper_static();
     let factory: tela_render::SolverFactory = Box::new(move |b| match b {
-        Backend::Cpu => Ok(tela::cpu_solver(&scene, tela::Precision::F64) as Box<dyn tela::Solver>),
+        Backend::Cpu => Ok(tela::Simulation::cpu(&scene, tela::Precision::F64)),
         Backend::Gpu => Err("no GPU solver in this test".into()),
     });
     let mut opts = ViewOptions::new(factory);

@@ -1,5 +1,6 @@
-//! Sphere collision (SPEC §4): radius offset, detection, the paper's two
-//! responses, and the sphere's motion.
+//! The paper's sphere collision (docs/physics.md §4.3, §5.1-5.2): the radius
+//! offset and its two responses. Every other shape and response is in
+//! `colliders`.
 //!
 //! Response, for a point found inside the collision radius `R = r + o`:
 //! 1. `Reflect` (method 1, eq. 7): `n = (p - c)/|p - c|`; if `v . n < 0`,
@@ -11,7 +12,7 @@
 //!    it, rounding) project radially: `p <- c + R n`.
 
 use crate::real::{Real, V3};
-use crate::scene::{Motion, Response, SphereParams};
+use crate::scene::Response;
 
 /// Eq. (13) as reconstructed: with the four corners of a cell of side `l` on the
 /// sphere of radius `r + o`, the cell's centre lies exactly on radius `r`.
@@ -63,11 +64,13 @@ pub fn ray_sphere_entry<T: Real>(p0: V3<T>, d: V3<T>, big_r: T) -> Option<T> {
 pub struct Contact<T> {
     /// New position relative to the centre, if the response moved the point.
     pub moved_to: Option<V3<T>>,
+    /// New velocity.
     pub velocity: V3<T>,
 }
 
-/// Applies `response` to a point at `p` (relative to the centre) that was at
-/// `p0` before the step; `None` if the point is outside `big_r`.
+/// Applies the paper's method `response` to a point at `p` (relative to the
+/// centre) that was at `p0` before the step; `None` if the point is outside
+/// `big_r`. Anything but `Reflect` is method 2 here (`project` has its own path).
 #[inline(always)]
 pub fn respond<T: Real>(response: Response, p0: V3<T>, p: V3<T>, v: V3<T>, big_r: T) -> Option<Contact<T>> {
     let dist2 = p.dot(p);
@@ -82,7 +85,7 @@ pub fn respond<T: Real>(response: Response, p0: V3<T>, p: V3<T>, v: V3<T>, big_r
             }
             Some(Contact { moved_to: None, velocity: reflect_velocity(v, p * (T::one() / dist)) })
         }
-        Response::RaySphere => {
+        Response::RaySphere | Response::Project => {
             let hit = match ray_sphere_entry(p0, p - p0, big_r) {
                 Some(t) => p0 + (p - p0) * t,
                 None => {
@@ -96,68 +99,6 @@ pub fn respond<T: Real>(response: Response, p0: V3<T>, p: V3<T>, v: V3<T>, big_r
             let n = hit * (T::one() / hit.norm());
             Some(Contact { moved_to: Some(hit), velocity: reflect_velocity(v, n) })
         }
-    }
-}
-
-/// A sphere and where it goes: frame by frame as the scene's motion says, and
-/// linearly within a frame so that every substep sees its true position.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SphereTrack {
-    /// True radius `r` in m.
-    pub radius: f64,
-    /// Radius offset `o` in m (0 when switched off).
-    pub offset: f64,
-    /// Centre at the start of the coming frame.
-    pub center: [f64; 3],
-    target: [f64; 3],
-    other_end: [f64; 3],
-    motion: Motion,
-}
-
-impl SphereTrack {
-    pub fn new(p: &SphereParams, offset: f64) -> Self {
-        let target = match &p.motion {
-            Motion::Static => p.center_m,
-            Motion::Lerp { target_m, .. } => *target_m,
-        };
-        Self { radius: p.radius_m, offset, center: p.center_m, target, other_end: p.center_m, motion: p.motion.clone() }
-    }
-
-    /// Collision radius `R = r + o`.
-    pub fn collision_radius(&self) -> f64 {
-        self.radius + self.offset
-    }
-
-    /// Centre at the end of the coming frame.
-    pub fn frame_end(&self) -> [f64; 3] {
-        match &self.motion {
-            Motion::Static => self.center,
-            Motion::Lerp { factor, .. } => {
-                std::array::from_fn(|k| self.center[k] + (self.target[k] - self.center[k]) * factor)
-            }
-        }
-    }
-
-    /// Centre after substep `s` (1-based) of `substeps`, moving linearly over the frame.
-    pub fn center_at(&self, end: [f64; 3], s: u32, substeps: u32) -> [f64; 3] {
-        let f = s as f64 / substeps as f64;
-        std::array::from_fn(|k| self.center[k] + (end[k] - self.center[k]) * f)
-    }
-
-    /// Moves to the frame's end and swaps ends once close to the target.
-    pub fn finish_frame(&mut self) {
-        self.center = self.frame_end();
-        if let Motion::Lerp { switch_within_m, .. } = &self.motion {
-            let d2: f64 = (0..3).map(|k| (self.center[k] - self.target[k]).powi(2)).sum();
-            if d2.sqrt() < *switch_within_m {
-                std::mem::swap(&mut self.target, &mut self.other_end);
-            }
-        }
-    }
-
-    /// Places the sphere (e.g. dragged by a user); the motion continues from there.
-    pub fn set_center(&mut self, c: [f64; 3]) {
-        self.center = c;
     }
 }
 
@@ -233,28 +174,5 @@ mod tests {
         assert_eq!(c.moved_to, None);
         assert_eq!(c.velocity, v(0.0, 1.0, 0.0));
         assert!(respond(Response::Reflect, v(0.0, 0.5, 0.0), v(0.0, 0.31, 0.0), v(0.0, -1.0, 0.0), 0.3).is_none());
-    }
-
-    #[test]
-    fn lerp_motion_swaps_ends_near_target() {
-        let p = SphereParams {
-            center_m: [0.0, 0.5, 0.5],
-            radius_m: 0.3,
-            motion: Motion::Lerp { target_m: [0.0, 0.5, -0.5], factor: 0.003, switch_within_m: 0.01 },
-        };
-        let mut t = SphereTrack::new(&p, 0.0);
-        let end = t.frame_end();
-        assert!((end[2] - (0.5 - 0.003)).abs() < 1e-15);
-        let mid = t.center_at(end, 200, 400);
-        assert!((mid[2] - (0.5 - 0.0015)).abs() < 1e-15);
-        let mut frames = 0;
-        while t.target[2] < 0.0 {
-            t.finish_frame();
-            frames += 1;
-            assert!(frames < 10_000);
-        }
-        // (1 - 0.003)^n < 0.01 / 1.0  => n = ceil(ln 0.01 / ln 0.997) = 1533
-        assert_eq!(frames, 1533);
-        assert!(t.center[2] < -0.49);
     }
 }

@@ -1,25 +1,57 @@
-//! tela: real-time mass-spring cloth with robust sphere collision.
+//! tela: real-time mass-spring cloth with robust collision against spheres,
+//! capsules, planes and boxes.
 //!
-//! The four nouns: a [`Scene`] (data, from TOML), its [`Fabric`] (immutable
-//! topology), the state a [`Solver`] steps, and the solvers themselves
-//! ([`CpuSolver`] here; the GPU solver lives in `tela-gpu`).
+//! The nouns: a [`Scene`] (data, from TOML), its [`Fabric`] (immutable
+//! topology), its [`Collider`]s, and a [`Simulation`] that steps them on a
+//! [`Backend`] (the CPU backend here, [`cpu_backend`]; the GPU backend lives in
+//! `tela-gpu`). The physics is written down in `docs/physics.md`.
+//!
+//! ```
+//! let scene = tela::Scene::load("paper-static")?;
+//! let mut sim = tela::Simulation::cpu(&scene, tela::Precision::F64);
+//! sim.step_frame()?;
+//! let m = sim.metrics()?;
+//! assert_eq!(m.frame, 1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
-pub mod collide;
-pub mod cpu;
-pub mod error;
-pub mod export;
-pub mod fabric;
-pub mod metrics;
-pub mod real;
-pub mod scene;
-pub mod solver;
-pub mod stability;
+mod backend_kind;
+mod collide;
+mod colliders;
+mod cpu;
+mod error;
+mod export;
+mod fabric;
+mod metrics;
+mod real;
+mod scene;
+mod shapes;
+mod simulation;
+mod stability;
 
-pub use collide::SphereTrack;
-pub use cpu::{cpu_solver, CpuOptions, CpuSolver};
+pub use backend_kind::BackendKind;
+pub use collide::{radius_offset, ray_sphere_entry, reflect_velocity, respond, Contact};
+pub use colliders::{
+    collider_offset, euler_xyz_deg, project, scene_colliders, Collider, ColliderAt, ColliderFrame, ColliderState,
+    ContactModel, Pose,
+};
+pub use cpu::{cpu_backend, cpu_name, CpuBackend, CpuOptions, PARALLEL_POINTS};
 pub use error::{SceneError, SolverError};
-pub use fabric::{Fabric, SpringKind};
-pub use metrics::FrameMetrics;
-pub use scene::{Integrator, Response, Scene};
-pub use solver::{run_frames, Precision, Solver, SolverInfo};
-pub use stability::StabilityEstimate;
+pub use export::{vertex_normals, write_obj};
+pub use fabric::{Fabric, Family, SpringKind};
+pub use metrics::{
+    closest_point_on_triangle, compute as compute_metrics, contact_figures, ContactFigures, FrameMetrics,
+};
+pub use real::{two_sum, Real, V3};
+pub use scene::{
+    ClothParams, ColliderParams, CollisionParams, Integrator, Invalid, Motion, Plane, Response, Scene, ShapeKind,
+    SolverParams, SphereParams, SpringFamilyParams, SpringParams, PRESETS,
+};
+pub use shapes::{closest_on_segment, segment_segment_distance, segment_triangle_distance, Shape};
+pub use simulation::{
+    check_blow_up, Backend, BackendInfo, PointState, Precision, Simulation, SolverInfo, State, BLOW_UP_STRAIN,
+};
+pub use stability::{estimate as estimate_stability, StabilityEstimate};
+
+/// Vectors and rotations in f64, as the API takes them.
+pub use glam::{DQuat, DVec3};

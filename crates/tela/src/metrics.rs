@@ -9,36 +9,61 @@
 //! - `max_strain`: max over springs of `(|p_i - p_j| - l) / l`.
 //! - `finite`: every position and velocity is finite.
 
+use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::colliders::ColliderAt;
 use crate::fabric::Fabric;
-use crate::real::V3;
+use crate::shapes::Shape;
 
-/// The sphere as metrics see it: centre and true radius.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SphereAt {
-    pub center: [f64; 3],
-    pub radius: f64,
+/// One collider's contact figures in one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ContactFigures {
+    /// Deepest mass point inside the true surface, m (0 if none).
+    pub max_point_depth_m: f64,
+    /// Deepest point of any cloth triangle inside the true surface, m (0 if none).
+    pub max_face_depth_m: f64,
+    /// Points inside the true surface.
+    pub points_inside: u64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+impl ContactFigures {
+    /// The worse of two, figure by figure.
+    pub fn worst(self, o: ContactFigures) -> ContactFigures {
+        ContactFigures {
+            max_point_depth_m: self.max_point_depth_m.max(o.max_point_depth_m),
+            max_face_depth_m: self.max_face_depth_m.max(o.max_face_depth_m),
+            points_inside: self.points_inside.max(o.points_inside),
+        }
+    }
+}
+
+/// One frame's figures (see the module docs); the contact figures are the
+/// worst over all colliders, and per collider in `colliders`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct FrameMetrics {
     pub frame: u64,
     pub time_s: f64,
     pub max_point_depth_m: f64,
     pub max_face_depth_m: f64,
+    /// Points inside any collider (a point inside two counts twice).
     pub points_inside: u64,
     pub kinetic_j: f64,
     pub potential_j: f64,
     pub max_strain: f64,
     pub finite: bool,
+    /// Per collider, in the scene's order.
+    #[serde(default)]
+    pub colliders: Vec<ContactFigures>,
 }
 
 impl FrameMetrics {
+    /// The header of `metrics.csv`.
     pub const CSV_HEADER: &'static str =
         "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain";
 
+    /// One row of `metrics.csv`.
     pub fn csv_row(&self) -> String {
         format!(
             "{},{:.9},{:.6e},{:.6e},{},{:.9e},{:.9e},{:.6e}",
@@ -52,17 +77,26 @@ impl FrameMetrics {
             self.max_strain
         )
     }
+
+    /// Sets the per-collider figures and the worst over them.
+    pub fn set_contacts(&mut self, per: Vec<ContactFigures>) {
+        self.max_point_depth_m = per.iter().map(|c| c.max_point_depth_m).fold(0.0, f64::max);
+        self.max_face_depth_m = per.iter().map(|c| c.max_face_depth_m).fold(0.0, f64::max);
+        self.points_inside = per.iter().map(|c| c.points_inside).sum();
+        self.colliders = per;
+    }
 }
 
 /// Grids at least this large compute metrics in parallel.
 const PARALLEL_POINTS: usize = 16_384;
 
+/// The figures of `pos`, `vel` against `colliders`, in f64.
 pub fn compute(
     fabric: &Fabric,
     gravity: [f64; 3],
     pos: &[[f64; 3]],
     vel: &[[f64; 3]],
-    sphere: Option<SphereAt>,
+    colliders: &[ColliderAt],
 ) -> FrameMetrics {
     let m = fabric.point_mass;
     let finite = pos.iter().chain(vel).all(|p| p.iter().all(|x| x.is_finite()));
@@ -75,39 +109,54 @@ pub fn compute(
         elastic += 0.5 * f.k * ext * ext;
         max_strain = max_strain.max(ext / f.rest_m);
     }
-    let (mut max_point_depth_m, mut max_face_depth_m, mut points_inside) = (0.0, 0.0, 0);
-    if let Some(s) = sphere {
-        for p in pos {
-            let depth = s.radius - norm(sub(*p, s.center));
-            if depth > 0.0 {
-                points_inside += 1;
-                max_point_depth_m = f64::max(max_point_depth_m, depth);
-            }
+    let mut out =
+        FrameMetrics { kinetic_j, potential_j: gravitational + elastic, max_strain, finite, ..Default::default() };
+    out.set_contacts(colliders.iter().map(|c| contact_figures(fabric, pos, c)).collect());
+    out
+}
+
+/// One collider's figures against the positions.
+pub fn contact_figures(fabric: &Fabric, pos: &[[f64; 3]], c: &ColliderAt) -> ContactFigures {
+    let (mut max_point_depth_m, mut points_inside) = (0.0, 0);
+    let sphere = match c.shape {
+        Shape::Sphere { radius } if c.pose.is_unrotated() => Some((c.pose.translation, radius)),
+        _ => None,
+    };
+    // Spheres in world coordinates, as the paper's figures always were; other shapes in their own frame.
+    let depth_of = |p: [f64; 3]| match sphere {
+        Some((center, radius)) => radius - norm(sub(p, center)),
+        None => -c.shape.sdf(c.pose.inverse_apply(DVec3::from_array(p))),
+    };
+    for p in pos {
+        let depth = depth_of(*p);
+        if depth > 0.0 {
+            points_inside += 1;
+            max_point_depth_m = f64::max(max_point_depth_m, depth);
         }
-        let face_depth = |t: [usize; 3]| {
-            let q = closest_point_on_triangle(s.center, pos[t[0]], pos[t[1]], pos[t[2]]);
-            s.radius - norm(sub(q, s.center))
-        };
-        let tris: Vec<[usize; 3]>;
-        let deepest = if fabric.points() >= PARALLEL_POINTS {
-            tris = fabric.triangles().collect();
-            tris.par_iter().map(|t| face_depth(*t)).reduce(|| f64::NEG_INFINITY, f64::max)
-        } else {
-            fabric.triangles().map(face_depth).fold(f64::NEG_INFINITY, f64::max)
-        };
-        max_face_depth_m = deepest.max(0.0);
     }
-    FrameMetrics {
-        frame: 0,
-        time_s: 0.0,
-        max_point_depth_m,
-        max_face_depth_m,
-        points_inside,
-        kinetic_j,
-        potential_j: gravitational + elastic,
-        max_strain,
-        finite,
-    }
+    let local = |p: [f64; 3]| c.pose.inverse_apply(DVec3::from_array(p));
+    let face_depth = |t: [usize; 3]| match sphere {
+        Some((center, radius)) => {
+            let q = closest_point_on_triangle(center, pos[t[0]], pos[t[1]], pos[t[2]]);
+            radius - norm(sub(q, center))
+        }
+        None => {
+            let (a, b, cc) = (local(pos[t[0]]), local(pos[t[1]]), local(pos[t[2]]));
+            // Most triangles are provably outside from their vertices alone.
+            if c.shape.triangle_lower_bound(a, b, cc) >= 0.0 {
+                return f64::NEG_INFINITY;
+            }
+            c.shape.triangle_depth(a, b, cc)
+        }
+    };
+    let tris: Vec<[usize; 3]>;
+    let deepest = if fabric.points() >= PARALLEL_POINTS {
+        tris = fabric.triangles().collect();
+        tris.par_iter().map(|t| face_depth(*t)).reduce(|| f64::NEG_INFINITY, f64::max)
+    } else {
+        fabric.triangles().map(face_depth).fold(f64::NEG_INFINITY, f64::max)
+    };
+    ContactFigures { max_point_depth_m, max_face_depth_m: deepest.max(0.0), points_inside }
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -122,7 +171,8 @@ fn norm(a: [f64; 3]) -> f64 {
 
 /// Nearest point of triangle `abc` to `p` (Ericson, Real-Time Collision Detection, 5.1.5).
 pub fn closest_point_on_triangle(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let (p, a, b, c) = (V3::of(p), V3::<f64>::of(a), V3::of(b), V3::of(c));
+    let (p, a, b, c) =
+        (crate::real::V3::of(p), crate::real::V3::<f64>::of(a), crate::real::V3::of(b), crate::real::V3::of(c));
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
@@ -183,8 +233,11 @@ mod tests {
         let f = Fabric::from_scene(&s);
         let pos = f.rest_positions.clone();
         let vel = vec![[0.0; 3]; 4];
-        let sphere = SphereAt { center: [0.0, -0.25, 0.0], radius: 0.3 };
-        let m = compute(&f, [0.0, -9.8, 0.0], &pos, &vel, Some(sphere));
+        let sphere = ColliderAt {
+            shape: Shape::Sphere { radius: 0.3 },
+            pose: crate::colliders::Pose { translation: [0.0, -0.25, 0.0], ..Default::default() },
+        };
+        let m = compute(&f, [0.0, -9.8, 0.0], &pos, &vel, &[sphere]);
         assert_eq!(m.points_inside, 0);
         assert_eq!(m.max_point_depth_m, 0.0);
         assert!((m.max_face_depth_m - 0.05).abs() < 1e-12, "{}", m.max_face_depth_m);

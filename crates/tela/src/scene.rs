@@ -21,16 +21,40 @@
 //! | `solver.substeps` | steps | 400 | steps per frame |
 //! | `solver.frames` | frames | 800 | frames a run makes unless told otherwise |
 //! | `solver.gravity_m_s2` | m/s^2 | [0, -9.80665, 0] | gravity |
-//! | `collision.response` | - | `"ray-sphere"` | `"reflect"` (paper method 1) or `"ray-sphere"` (method 2) |
-//! | `collision.radius_offset` | - | true | grow the collision radius by `o = sqrt(r^2 + l^2/2) - r` |
+//! | `collision.response` | - | `"ray-sphere"` | the `[sphere]`'s response: `"reflect"` (paper method 1), `"ray-sphere"` (method 2) or `"project"` |
+//! | `collision.radius_offset` | - | true | grow the `[sphere]`'s collision radius by `o = sqrt(r^2 + l^2/2) - r` |
 //! | `sphere.center_m` | m | [0, 0.5, 0] | sphere centre at frame 0 |
 //! | `sphere.radius_m` | m | 0.3 | true radius `r` |
-//! | `sphere.motion` | - | `{ kind = "static" }` | or `{ kind = "lerp", target_m, factor, switch_within_m }` |
-//! | `sphere.motion.target_m` | m | [0, 0.5, -0.5] | the far end of the back-and-forth motion |
-//! | `sphere.motion.factor` | 1/frame | 0.003 | per-frame lerp factor toward the target |
-//! | `sphere.motion.switch_within_m` | m | 0.01 | the target swaps ends once the centre is this close |
+//! | `sphere.motion` | - | `{ kind = "static" }` | see `collider.motion` |
+//! | `collider` | - | [] | `[[collider]]` tables, any number: the colliders besides `[sphere]` |
+//! | `collider.shape` | - | required | `"sphere"`, `"capsule"`, `"plane"` or `"box"` |
+//! | `collider.name` | - | `collider[k]` | name in reports |
+//! | `collider.center_m` | m | required | sphere: centre; box: centre |
+//! | `collider.radius_m` | m | required | sphere, capsule: true radius `r` (> 0) |
+//! | `collider.a_m`, `collider.b_m` | m | required | capsule: the end points of its axis |
+//! | `collider.point_m` | m | required | plane: a point on it |
+//! | `collider.normal` | - | required | plane: its normal (any length > 0); the cloth stays on the side it points to |
+//! | `collider.half_extents_m` | m | required | box: half its size along its own axes (each > 0) |
+//! | `collider.rotation_deg` | deg | [0, 0, 0] | box: Euler angles about x, then y, then z |
+//! | `collider.rounding_m` | m | 0 | box: radius of its rounded edges (at most the smallest half extent) |
+//! | `collider.response` | - | `"project"` | `"project"` (with friction and restitution), `"reflect"`, or `"ray-sphere"` (spheres only) |
+//! | `collider.radius_offset` | - | true | grow the collision surface by the radius offset: `o = sqrt(r^2 + l^2/2) - r` for spheres and capsules, the same with `r = rounding_m` for a rounded box, 0 for planes and sharp boxes |
+//! | `collider.restitution` | - | 0 | `e` in [0, 1]: the normal relative speed after contact is `e` times that before (`project`) |
+//! | `collider.friction` | - | 0 | Coulomb `mu` >= 0: the tangential relative speed drops by `mu` times the normal speed change (`project`) |
+//! | `collider.motion` | - | `{ kind = "static" }` | `{ kind = "lerp", ... }` or `{ kind = "keyframes", ... }` |
+//! | `*.motion.target_m` | m | [0, 0.5, -0.5] | lerp: where the reference point (centre, capsule midpoint, plane point) goes |
+//! | `*.motion.factor` | 1/frame | 0.003 | lerp: per-frame factor toward the target |
+//! | `*.motion.switch_within_m` | m | 0.01 | lerp: the target swaps ends once the reference point is this close |
+//! | `*.motion.times_s` | s | required | keyframes: key times, strictly increasing |
+//! | `*.motion.positions_m` | m | required | keyframes: translation of the shape as defined, one per key |
+//! | `*.motion.rotations_deg` | deg | none | keyframes (capsule, box): Euler XYZ rotation about the reference point, one per key |
+//! | `*.motion.loop` | - | false | keyframes: repeat from the first key after the last |
 //!
-//! A scene without a `[sphere]` table has no collider. Unknown keys are an error.
+//! Within a frame every collider moves linearly (rotations by slerp) from its
+//! pose at the frame's start to its pose at the frame's end, so every step sees
+//! its true pose. A scene without `[sphere]` and `[[collider]]` has no
+//! collider. Unknown keys are an error, and so is a key that the collider's
+//! shape does not use.
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -42,6 +66,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("paper-static", include_str!("../../../scenes/paper-static.toml")),
     ("paper-moving", include_str!("../../../scenes/paper-moving.toml")),
     ("drape-bend", include_str!("../../../scenes/drape-bend.toml")),
+    ("drape-table", include_str!("../../../scenes/drape-table.toml")),
+    ("capsule-arm", include_str!("../../../scenes/capsule-arm.toml")),
+    ("slope", include_str!("../../../scenes/slope.toml")),
+    ("sphere-field", include_str!("../../../scenes/sphere-field.toml")),
 ];
 
 /// A whole scene: cloth, springs, solver settings, collision and collider.
@@ -59,9 +87,12 @@ pub struct Scene {
     pub solver: SolverParams,
     #[serde(default)]
     pub collision: CollisionParams,
-    /// The sphere collider; none if the table is absent.
+    /// The sphere collider of the original format; none if the table is absent.
     #[serde(default)]
     pub sphere: Option<SphereParams>,
+    /// `[[collider]]` tables.
+    #[serde(default, rename = "collider", skip_serializing_if = "Vec::is_empty")]
+    pub colliders: Vec<ColliderParams>,
 }
 
 /// Which plane the cloth grid starts in.
@@ -224,23 +255,31 @@ impl Default for SolverParams {
     }
 }
 
-/// Collision response (SPEC §4).
+/// Collision response (docs/physics.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
 #[serde(rename_all = "kebab-case")]
 pub enum Response {
-    /// Method 1: reflect an approaching velocity on the sphere normal; position kept.
+    /// Method 1: reflect an approaching velocity on the outward normal; position kept.
     Reflect,
     /// Method 2: move the point to where its step's ray meets the sphere, then reflect.
     #[default]
     RaySphere,
+    /// Method 2 generalised: the path relative to the collider, then restitution
+    /// and Coulomb friction on the relative velocity.
+    Project,
 }
 
 impl Response {
-    pub const ALL: [Response; 2] = [Self::Reflect, Self::RaySphere];
+    /// Every response.
+    pub const ALL: [Response; 3] = [Self::Reflect, Self::RaySphere, Self::Project];
+    /// The paper's two methods.
+    pub const PAPER: [Response; 2] = [Self::Reflect, Self::RaySphere];
+    /// The name used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Self::Reflect => "reflect",
             Self::RaySphere => "ray-sphere",
+            Self::Project => "project",
         }
     }
 }
@@ -251,7 +290,7 @@ impl std::str::FromStr for Response {
         Self::ALL
             .into_iter()
             .find(|r| r.name() == s)
-            .ok_or_else(|| format!("unknown response `{s}`: use reflect or ray-sphere"))
+            .ok_or_else(|| format!("unknown response `{s}`: use reflect, ray-sphere or project"))
     }
 }
 
@@ -291,10 +330,11 @@ fn default_radius() -> f64 {
     0.3
 }
 
-/// How a sphere's centre moves from frame to frame.
+/// How a collider moves from frame to frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Motion {
+    /// Never moves (unless dragged).
     #[default]
     Static,
     /// The paper's back-and-forth: each frame `centre = lerp(centre, target, factor)`;
@@ -310,6 +350,141 @@ pub enum Motion {
         #[serde(default = "default_switch")]
         switch_within_m: f64,
     },
+    /// Piecewise linear between keys (rotations by slerp).
+    Keyframes {
+        /// Key times in s, strictly increasing.
+        times_s: Vec<f64>,
+        /// Translation of the shape as defined at each key, in m.
+        positions_m: Vec<[f64; 3]>,
+        /// Euler XYZ rotation in degrees about the reference point at each key (capsules, boxes).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        rotations_deg: Option<Vec<[f64; 3]>>,
+        /// Start again from the first key after the last (default: false).
+        #[serde(default, rename = "loop")]
+        looping: bool,
+    },
+}
+
+/// A collider's shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShapeKind {
+    /// `center_m`, `radius_m`.
+    Sphere,
+    /// `a_m`, `b_m`, `radius_m`.
+    Capsule,
+    /// `point_m`, `normal`: a half-space.
+    Plane,
+    /// `center_m`, `half_extents_m`, `rotation_deg`, `rounding_m`.
+    Box,
+}
+
+impl ShapeKind {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sphere => "sphere",
+            Self::Capsule => "capsule",
+            Self::Plane => "plane",
+            Self::Box => "box",
+        }
+    }
+}
+
+/// One `[[collider]]` table. Which geometry keys apply depends on `shape`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColliderParams {
+    /// The shape (required).
+    pub shape: ShapeKind,
+    /// Name in reports (default: `collider[k]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Sphere, box: centre in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_m: Option<[f64; 3]>,
+    /// Sphere, capsule: true radius in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    /// Capsule: first end of the axis, in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_m: Option<[f64; 3]>,
+    /// Capsule: second end of the axis, in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b_m: Option<[f64; 3]>,
+    /// Plane: a point on it, in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point_m: Option<[f64; 3]>,
+    /// Plane: the normal of its outside.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<[f64; 3]>,
+    /// Box: half size along its axes, in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents_m: Option<[f64; 3]>,
+    /// Box: Euler XYZ rotation in degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_deg: Option<[f64; 3]>,
+    /// Box: edge rounding radius in m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rounding_m: Option<f64>,
+    /// Response (default: project).
+    #[serde(default = "default_collider_response")]
+    pub response: Response,
+    /// Grow the collision surface by the radius offset (default: true).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_offset: Option<bool>,
+    /// Restitution `e` in [0, 1] (default: 0).
+    #[serde(default)]
+    pub restitution: f64,
+    /// Coulomb friction `mu` >= 0 (default: 0).
+    #[serde(default)]
+    pub friction: f64,
+    /// Motion (default: static).
+    #[serde(default)]
+    pub motion: Motion,
+}
+
+fn default_collider_response() -> Response {
+    Response::Project
+}
+
+impl ColliderParams {
+    /// A sphere collider with default settings.
+    pub fn sphere(center_m: [f64; 3], radius_m: f64) -> Self {
+        Self {
+            shape: ShapeKind::Sphere,
+            name: None,
+            center_m: Some(center_m),
+            radius_m: Some(radius_m),
+            a_m: None,
+            b_m: None,
+            point_m: None,
+            normal: None,
+            half_extents_m: None,
+            rotation_deg: None,
+            rounding_m: None,
+            response: Response::Project,
+            radius_offset: None,
+            restitution: 0.0,
+            friction: 0.0,
+            motion: Motion::Static,
+        }
+    }
+
+    /// The geometry keys given, by name.
+    fn given(&self) -> [(&'static str, bool); 9] {
+        [
+            ("center_m", self.center_m.is_some()),
+            ("radius_m", self.radius_m.is_some()),
+            ("a_m", self.a_m.is_some()),
+            ("b_m", self.b_m.is_some()),
+            ("point_m", self.point_m.is_some()),
+            ("normal", self.normal.is_some()),
+            ("half_extents_m", self.half_extents_m.is_some()),
+            ("rotation_deg", self.rotation_deg.is_some()),
+            ("rounding_m", self.rounding_m.is_some()),
+        ]
+    }
 }
 
 fn default_target() -> [f64; 3] {
@@ -483,23 +658,214 @@ impl Scene {
         if let Some(sp) = &self.sphere {
             finite3("sphere.center_m", sp.center_m)?;
             positive("sphere.radius_m", sp.radius_m, "give the sphere's radius in metres, e.g. 0.3")?;
-            if let Motion::Lerp { target_m, factor, switch_within_m } = &sp.motion {
-                finite3("sphere.motion.target_m", *target_m)?;
-                check(
-                    factor.is_finite() && *factor > 0.0 && *factor <= 1.0,
-                    "sphere.motion.factor",
-                    factor,
-                    "must lie in (0, 1]",
-                    "give the per-frame lerp factor, e.g. 0.003",
-                )?;
-                positive(
-                    "sphere.motion.switch_within_m",
-                    *switch_within_m,
-                    "give the switch distance in metres, e.g. 0.01",
-                )?;
-            }
+            validate_motion("sphere.motion", &sp.motion, ShapeKind::Sphere)?;
+        }
+        for (k, c) in self.colliders.iter().enumerate() {
+            validate_collider(&format!("collider[{k}]"), c)?;
         }
         Ok(())
+    }
+
+    /// Every collider with its name: the original format's `[sphere]` (with
+    /// `[collision]`'s response and offset) first, then each `[[collider]]`.
+    pub fn resolved_colliders(&self) -> Vec<(String, ColliderParams)> {
+        let legacy = self.sphere.as_ref().map(|s| {
+            let mut p = ColliderParams::sphere(s.center_m, s.radius_m);
+            p.response = self.collision.response;
+            p.radius_offset = Some(self.collision.radius_offset);
+            p.motion = s.motion.clone();
+            ("sphere".to_string(), p)
+        });
+        let listed = self
+            .colliders
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (c.name.clone().unwrap_or_else(|| format!("collider[{k}]")), c.clone()));
+        legacy.into_iter().chain(listed).collect()
+    }
+
+    /// Gives every collider `response` (the command line's `--method`).
+    /// `ray-sphere` is given to spheres only; other shapes keep theirs.
+    pub fn set_response_all(&mut self, response: Response) {
+        self.collision.response = response;
+        for c in &mut self.colliders {
+            if response != Response::RaySphere || c.shape == ShapeKind::Sphere {
+                c.response = response;
+            }
+        }
+    }
+
+    /// Switches the radius offset of every collider on or off.
+    pub fn set_radius_offset_all(&mut self, on: bool) {
+        self.collision.radius_offset = on;
+        for c in &mut self.colliders {
+            c.radius_offset = Some(on);
+        }
+    }
+}
+
+fn validate_collider(key: &str, c: &ColliderParams) -> Result<(), Invalid> {
+    let shape = c.shape.name();
+    let (needs, allows): (&[&str], &[&str]) = match c.shape {
+        ShapeKind::Sphere => (&["center_m", "radius_m"], &[]),
+        ShapeKind::Capsule => (&["a_m", "b_m", "radius_m"], &[]),
+        ShapeKind::Plane => (&["point_m", "normal"], &[]),
+        ShapeKind::Box => (&["center_m", "half_extents_m"], &["rotation_deg", "rounding_m"]),
+    };
+    for (name, given) in c.given() {
+        let k = format!("{key}.{name}");
+        if needs.contains(&name) {
+            check(
+                given,
+                &k,
+                "missing",
+                &format!("is required for a {shape}"),
+                &format!("add `{name} = ...` to {key}"),
+            )?;
+        } else {
+            check(
+                !given || allows.contains(&name),
+                &k,
+                "given",
+                &format!("is not a key of a {shape}"),
+                &format!("remove it, or use the keys of a {shape}: {}", [needs, allows].concat().join(", ")),
+            )?;
+        }
+    }
+    let v3 = |k: &str, v: Option<[f64; 3]>| finite3(&format!("{key}.{k}"), v.unwrap_or_default());
+    for (k, v) in [("center_m", c.center_m), ("a_m", c.a_m), ("b_m", c.b_m), ("point_m", c.point_m)] {
+        v3(k, v)?;
+    }
+    if let Some(r) = c.radius_m {
+        positive(&format!("{key}.radius_m"), r, &format!("give the {shape}'s radius in metres, e.g. 0.1"))?;
+    }
+    if let Some(n) = c.normal {
+        v3("normal", Some(n))?;
+        let len = n.iter().map(|x| x * x).sum::<f64>().sqrt();
+        check(
+            len > 1e-12,
+            &format!("{key}.normal"),
+            format!("{n:?}"),
+            "is a zero vector: a plane needs a direction",
+            "give the direction the cloth stays on, e.g. [0, 1, 0] for a floor",
+        )?;
+    }
+    if let Some(h) = c.half_extents_m {
+        v3("half_extents_m", Some(h))?;
+        check(
+            h.iter().all(|&x| x > 0.0),
+            &format!("{key}.half_extents_m"),
+            format!("{h:?}"),
+            "must all be > 0",
+            "give half the box's size along each of its axes in metres, e.g. [0.4, 0.05, 0.3]",
+        )?;
+        if let Some(r) = c.rounding_m {
+            let min = h.iter().cloned().fold(f64::INFINITY, f64::min);
+            check(
+                r.is_finite() && r >= 0.0 && r <= min,
+                &format!("{key}.rounding_m"),
+                r,
+                &format!("must lie in [0, {min}] (the smallest half extent)"),
+                "give the edge radius in metres, or leave it out for sharp edges",
+            )?;
+        }
+    }
+    if let Some(r) = c.rotation_deg {
+        v3("rotation_deg", Some(r))?;
+    }
+    check(
+        c.response != Response::RaySphere || c.shape == ShapeKind::Sphere,
+        &format!("{key}.response"),
+        "\"ray-sphere\"",
+        &format!("applies to spheres only, and this collider is a {shape}"),
+        "use \"project\" (method 2 generalised to every shape) or \"reflect\"",
+    )?;
+    check(
+        c.restitution.is_finite() && (0.0..=1.0).contains(&c.restitution),
+        &format!("{key}.restitution"),
+        c.restitution,
+        "must lie in [0, 1]",
+        "give e: 0 for no bounce, 1 for a perfectly elastic one",
+    )?;
+    check(
+        c.friction.is_finite() && c.friction >= 0.0,
+        &format!("{key}.friction"),
+        c.friction,
+        "must be a finite number >= 0",
+        "give the Coulomb coefficient mu, e.g. 0.4 (0 for none)",
+    )?;
+    validate_motion(&format!("{key}.motion"), &c.motion, c.shape)
+}
+
+fn validate_motion(key: &str, m: &Motion, shape: ShapeKind) -> Result<(), Invalid> {
+    match m {
+        Motion::Static => Ok(()),
+        Motion::Lerp { target_m, factor, switch_within_m } => {
+            finite3(&format!("{key}.target_m"), *target_m)?;
+            check(
+                factor.is_finite() && *factor > 0.0 && *factor <= 1.0,
+                &format!("{key}.factor"),
+                factor,
+                "must lie in (0, 1]",
+                "give the per-frame lerp factor, e.g. 0.003",
+            )?;
+            positive(
+                &format!("{key}.switch_within_m"),
+                *switch_within_m,
+                "give the switch distance in metres, e.g. 0.01",
+            )
+        }
+        Motion::Keyframes { times_s, positions_m, rotations_deg, .. } => {
+            check(
+                !times_s.is_empty(),
+                &format!("{key}.times_s"),
+                "[]",
+                "is empty",
+                "give at least one key time in seconds, e.g. [0.0, 1.0]",
+            )?;
+            for (k, t) in times_s.iter().enumerate() {
+                check(t.is_finite(), &format!("{key}.times_s[{k}]"), t, "is not finite", "give times in seconds")?;
+                if k > 0 {
+                    check(
+                        *t > times_s[k - 1],
+                        &format!("{key}.times_s[{k}]"),
+                        t,
+                        &format!("does not increase (the key before is at {} s)", times_s[k - 1]),
+                        "list key times in strictly increasing order",
+                    )?;
+                }
+            }
+            check(
+                positions_m.len() == times_s.len(),
+                &format!("{key}.positions_m"),
+                format!("{} keys", positions_m.len()),
+                &format!("must have one entry per key time ({})", times_s.len()),
+                "give one translation [x, y, z] per entry of times_s",
+            )?;
+            for (k, p) in positions_m.iter().enumerate() {
+                finite3(&format!("{key}.positions_m[{k}]"), *p)?;
+            }
+            if let Some(r) = rotations_deg {
+                check(
+                    matches!(shape, ShapeKind::Capsule | ShapeKind::Box),
+                    &format!("{key}.rotations_deg"),
+                    "given",
+                    &format!("applies to capsules and boxes, not a {}", shape.name()),
+                    "remove rotations_deg",
+                )?;
+                check(
+                    r.len() == times_s.len(),
+                    &format!("{key}.rotations_deg"),
+                    format!("{} keys", r.len()),
+                    &format!("must have one entry per key time ({})", times_s.len()),
+                    "give one rotation [x, y, z] in degrees per entry of times_s",
+                )?;
+                for (k, p) in r.iter().enumerate() {
+                    finite3(&format!("{key}.rotations_deg[{k}]"), *p)?;
+                }
+            }
+            Ok(())
+        }
     }
 }
 

@@ -1,13 +1,13 @@
 //! The paper's claims (SPEC §6), checked from metrics. Figures in brackets
 //! are those of an independent f64 implementation of SPEC.
 
-use tela::{cpu_solver, run_frames, FrameMetrics, Precision, Response, Scene};
+use tela::{FrameMetrics, Precision, Response, Scene, Simulation};
 
 fn run(scene: &Scene, frames: u64, precision: Precision) -> Vec<FrameMetrics> {
-    let mut s = cpu_solver(scene, precision);
+    let mut s = Simulation::cpu(scene, precision);
     let mut out = Vec::new();
-    run_frames(s.as_mut(), frames, |_, m| {
-        out.push(*m);
+    s.run_frames(frames, |_, m| {
+        out.push(m.clone());
         Ok(())
     })
     .unwrap();
@@ -90,8 +90,8 @@ fn moving_sphere_ray_sphere_holds_and_reflect_lets_it_through() {
 #[test]
 fn f32_stays_within_1e4_m_of_f64_after_200_frames() {
     let s = Scene::load("paper-static").unwrap();
-    let mut a = cpu_solver(&s, Precision::F32);
-    let mut b = cpu_solver(&s, Precision::F64);
+    let mut a = Simulation::cpu(&s, Precision::F32);
+    let mut b = Simulation::cpu(&s, Precision::F64);
     for _ in 0..200 {
         a.step_frame().unwrap();
         b.step_frame().unwrap();

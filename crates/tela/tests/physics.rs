@@ -1,6 +1,6 @@
 //! Physics against physics: analytic solutions and invariants.
 
-use tela::{cpu_solver, Integrator, Precision, Scene, Solver};
+use tela::{Integrator, Precision, Scene, Simulation};
 
 /// One spring of stiffness `k` hanging from a pin with a point of mass `m`
 /// below it, starting at rest length: it oscillates about the equilibrium
@@ -46,7 +46,7 @@ const G: f64 = 9.80665;
 /// Position error at time `t_end` of the hanging point against the analytic solution.
 fn hanging_error(integrator: Integrator, dt: f64, t_end: f64) -> f64 {
     let (k, c, m) = (400.0, 2.0, 1.0);
-    let mut s = cpu_solver(&hanging_spring(k, c, m, integrator, dt), Precision::F64);
+    let mut s = Simulation::cpu(&hanging_spring(k, c, m, integrator, dt), Precision::F64);
     let steps = (t_end / dt).round() as u64;
     for _ in 0..steps {
         s.step_frame().unwrap();
@@ -62,7 +62,7 @@ fn hanging_error(integrator: Integrator, dt: f64, t_end: f64) -> f64 {
 fn spring_period_matches_analytic() {
     let (k, m) = (100.0, 1.0);
     let dt = 1e-4;
-    let mut s = cpu_solver(&hanging_spring(k, 0.0, m, Integrator::Rk4, dt), Precision::F64);
+    let mut s = Simulation::cpu(&hanging_spring(k, 0.0, m, Integrator::Rk4, dt), Precision::F64);
     // Upward crossings of the equilibrium give the period.
     let eq = 0.5 - m * G / k;
     let mut crossings = Vec::new();
@@ -92,7 +92,7 @@ fn free_fall_matches_g_t_squared_over_2() {
     scene.sphere = None;
     scene.solver.substeps = 100;
     for precision in [Precision::F64, Precision::F32] {
-        let mut s = cpu_solver(&scene, precision);
+        let mut s = Simulation::cpu(&scene, precision);
         for _ in 0..100 {
             s.step_frame().unwrap();
         }
@@ -153,7 +153,7 @@ fn undamped_cloth(integrator: Integrator, pinned: bool) -> Scene {
     s
 }
 
-fn energy(s: &mut dyn Solver) -> (f64, f64) {
+fn energy(s: &mut Simulation) -> (f64, f64) {
     let m = s.metrics().unwrap();
     (m.kinetic_j + m.potential_j, m.kinetic_j)
 }
@@ -162,13 +162,13 @@ fn energy(s: &mut dyn Solver) -> (f64, f64) {
 fn energy_is_conserved_without_damping() {
     for (integrator, tol) in [(Integrator::Rk4, 1e-7), (Integrator::Verlet, 1e-4), (Integrator::SymplecticEuler, 1e-3)]
     {
-        let mut s = cpu_solver(&undamped_cloth(integrator, true), Precision::F64);
-        let (e0, _) = energy(s.as_mut());
+        let mut s = Simulation::cpu(&undamped_cloth(integrator, true), Precision::F64);
+        let (e0, _) = energy(&mut s);
         let mut max_kinetic: f64 = 0.0;
         let mut max_drift: f64 = 0.0;
         for _ in 0..40 {
             s.step_frame().unwrap();
-            let (e, k) = energy(s.as_mut());
+            let (e, k) = energy(&mut s);
             max_kinetic = max_kinetic.max(k);
             max_drift = max_drift.max((e - e0).abs());
         }
@@ -182,11 +182,11 @@ fn energy_is_conserved_without_damping() {
 fn damping_dissipates_energy() {
     let mut scene = undamped_cloth(Integrator::Rk4, true);
     scene.springs.structural.c_ns_per_m = 100.0;
-    let mut s = cpu_solver(&scene, Precision::F64);
-    let (mut prev, _) = energy(s.as_mut());
+    let mut s = Simulation::cpu(&scene, Precision::F64);
+    let (mut prev, _) = energy(&mut s);
     for _ in 0..20 {
         s.step_frame().unwrap();
-        let (e, _) = energy(s.as_mut());
+        let (e, _) = energy(&mut s);
         assert!(e <= prev + 1e-9, "energy rose from {prev} to {e} J");
         prev = e;
     }
@@ -196,7 +196,7 @@ fn damping_dissipates_energy() {
 fn momentum_changes_only_by_gravity() {
     // Free, stretched cloth: internal forces cancel pairwise, so P(t) = M g t.
     let scene = undamped_cloth(Integrator::Rk4, false);
-    let mut s = cpu_solver(&scene, Precision::F64);
+    let mut s = Simulation::cpu(&scene, Precision::F64);
     let total_mass = scene.cloth.mass_kg;
     let m = s.fabric().point_mass;
     for _ in 0..20 {
@@ -220,7 +220,7 @@ fn momentum_changes_only_by_gravity() {
 fn pins_never_move() {
     let scene = Scene::load("paper-moving").unwrap();
     for precision in [Precision::F32, Precision::F64] {
-        let mut s = cpu_solver(&scene, precision);
+        let mut s = Simulation::cpu(&scene, precision);
         let rest = s.fabric().rest_positions.clone();
         let pins = s.fabric().pins.clone();
         for _ in 0..30 {

@@ -11,8 +11,8 @@
 
 use indicatif::ProgressBar;
 
-use tela::collide::radius_offset;
-use tela::stability::estimate;
+use tela::estimate_stability as estimate;
+use tela::radius_offset;
 use tela::{Fabric, Response, Scene, StabilityEstimate};
 
 use super::settings::{Settings, Windows};
@@ -52,10 +52,11 @@ pub struct Comparison {
 }
 
 impl Comparison {
+    /// The trace of one of the paper's two methods (`project` is not one: it gets ray-sphere's).
     pub fn trace(&self, r: Response) -> &Trace {
         match r {
             Response::Reflect => &self.reflect,
-            Response::RaySphere => &self.ray_sphere,
+            Response::RaySphere | Response::Project => &self.ray_sphere,
         }
     }
 }
@@ -63,7 +64,7 @@ impl Comparison {
 pub fn compare(ctx: &Ctx, preset: &'static str, frames: &[u64]) -> Result<Comparison, Failure> {
     let run_to = frames.iter().copied().max().unwrap_or(1);
     let mut traces = Vec::new();
-    for r in Response::ALL {
+    for r in Response::PAPER {
         ctx.phase(&format!("{preset}, {}, {run_to} frames", r.name()));
         let t = trace(&scene_with(preset, r, true)?, ctx.backend, run_to, frames, ctx.bar)?;
         if let Some(e) = &t.blew_up {
@@ -97,7 +98,7 @@ pub struct Fps {
 pub fn fps(ctx: &Ctx) -> Result<Fps, Failure> {
     let w = ctx.settings.fps;
     let mut timings = Vec::new();
-    for r in Response::ALL {
+    for r in Response::PAPER {
         ctx.phase(&format!("timing {} on paper-static: {} runs x {} frames", r.name(), w.runs, w.frames_per_run()));
         timings.push(time_windows(&scene_with("paper-static", r, true)?, ctx.backend, w, ctx.bar)?);
     }
@@ -232,7 +233,7 @@ pub fn dt_sweep(ctx: &Ctx, exp1: &Comparison) -> Result<Sweep, Failure> {
             above_stable.push(dt);
             continue;
         }
-        for r in Response::ALL {
+        for r in Response::PAPER {
             let exp1_trace = exp1.trace(r);
             let same = n as i64 == base.solver.substeps && exp1_trace.metrics.len() as u64 == frames;
             let (worst, blew_up) = if same {

@@ -244,7 +244,7 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
         command,
         backend: args.backend.clone(),
         settings: settings.clone(),
-        cpu: tela::cpu::cpu_name(),
+        cpu: tela::cpu_name(),
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         adapter,
         exp1,

@@ -4,8 +4,7 @@
 
 use std::path::Path;
 
-use tela::cpu::sphere_track;
-use tela::{Fabric, Response};
+use tela::{scene_colliders, Fabric, Response};
 use tela_render::{compose_side_by_side, save_png, scene_bounds, Camera, ComposeStyle, Renderer, Snapshot, View};
 
 use super::experiments::Comparison;
@@ -15,13 +14,13 @@ use super::experiments::Comparison;
 pub fn draw(renderer: &mut Renderer, exp: &Comparison, prefix: &str, dir: &Path) -> Result<Vec<(u64, String)>, String> {
     let scene = &exp.reflect.scene;
     let fabric = Fabric::from_scene(scene);
-    let bounds = scene_bounds(&fabric, sphere_track(scene, &fabric).as_ref());
+    let bounds = scene_bounds(&fabric, &scene_colliders(scene, fabric.structural_rest_m()));
     let views = [View::Front, View::Back];
     let cams: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, renderer.aspect())).collect();
     let mut files = Vec::new();
     for &frame in &exp.frames {
         let mut panels = Vec::new();
-        for r in Response::ALL {
+        for r in Response::PAPER {
             let Some((_, snap)) = exp.trace(r).snapshots.iter().find(|(f, _)| *f == frame) else {
                 return Err(format!("{} has no snapshot at frame {frame}", r.name()));
             };

@@ -76,7 +76,7 @@ impl Files {
 fn depth_plot(exp: &Comparison, title: &str) -> Panel {
     let mut p = Panel::new(title, "frame", "depth inside the true radius r (mm)");
     p.legend = SeriesLabelPosition::UpperLeft;
-    for (k, r) in Response::ALL.into_iter().enumerate() {
+    for (k, r) in Response::PAPER.into_iter().enumerate() {
         let t = exp.trace(r);
         let pts = |f: fn(&tela::FrameMetrics) -> f64| t.metrics.iter().map(|m| (m.frame as f64, 1e3 * f(m))).collect();
         p.series.push(Series::line(format!("{} point depth", r.name()), COLORS[2 * k], pts(|m| m.max_point_depth_m)));
@@ -127,7 +127,7 @@ fn sweep_plots(s: &Sweep, floor: f64) -> Vec<Panel> {
         p.y_scale = Scale::Log;
         p.y_floor = Some(floor);
         p.legend = SeriesLabelPosition::UpperLeft;
-        for (k, r) in Response::ALL.into_iter().enumerate() {
+        for (k, r) in Response::PAPER.into_iter().enumerate() {
             let pts = s
                 .of(r)
                 .map(|q| (q.dt_s, if face { q.worst.max_face_depth_m } else { q.worst.max_point_depth_m }))
@@ -244,7 +244,7 @@ impl Writer {
         self.table(&snap, &format!("experiment {k}: figures at the snapshot frames"))?;
         self.table(&whole, &format!("experiment {k}: worst figures over the whole run"))?;
         let mut per_frame = Vec::new();
-        for resp in Response::ALL {
+        for resp in Response::PAPER {
             let name = format!("{prefix}_{}_{}.csv", exp.preset, resp.name());
             let what = format!("experiment {k}: every frame of {}", resp.name());
             self.files.write(&name, &what, &exp.trace(resp).csv())?;
@@ -421,7 +421,7 @@ fn header(r: &Results, total_s: f64) -> String {
     let _ = writeln!(s, "- Mode: {mode}");
     let _ = writeln!(s, "- tela {}", env!("CARGO_PKG_VERSION"));
     s.push_str("\n## Machine\n\n");
-    let one_thread = if r.exp1.reflect.scene.points() < tela::cpu::PARALLEL_POINTS {
+    let one_thread = if r.exp1.reflect.scene.points() < tela::PARALLEL_POINTS {
         "; the 32 x 32 cloth is below the CPU solver's parallel threshold and runs on one thread"
     } else {
         ""

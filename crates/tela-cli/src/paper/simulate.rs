@@ -5,7 +5,7 @@
 use indicatif::ProgressBar;
 use std::time::Instant;
 
-use tela::{run_frames, FrameMetrics, Precision, Scene, SolverError, SolverInfo};
+use tela::{Collider, FrameMetrics, Precision, Scene, Shape, SolverError, SolverInfo};
 use tela_render::Snapshot;
 
 use crate::backend::{make_solver, Backend};
@@ -88,13 +88,18 @@ impl Trace {
 pub const NEAR_M: f64 = 0.05;
 
 /// Fastest approach toward `sphere`'s centre of the points within [`NEAR_M`] of its surface.
-fn max_approach(pos: &[[f64; 3]], vel: &[[f64; 3]], sphere: Option<&tela::SphereTrack>) -> f64 {
-    let Some(s) = sphere else { return 0.0 };
+fn max_approach(pos: &[[f64; 3]], vel: &[[f64; 3]], colliders: &[Collider]) -> f64 {
+    let Some((center, radius)) = colliders.iter().find_map(|c| match c.shape {
+        Shape::Sphere { radius } => Some((c.pose().translation, radius)),
+        _ => None,
+    }) else {
+        return 0.0;
+    };
     let mut best: f64 = 0.0;
     for (p, v) in pos.iter().zip(vel) {
-        let d = [p[0] - s.center[0], p[1] - s.center[1], p[2] - s.center[2]];
+        let d = [p[0] - center[0], p[1] - center[1], p[2] - center[2]];
         let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        if dist > 0.0 && dist < s.radius + NEAR_M {
+        if dist > 0.0 && dist < radius + NEAR_M {
             best = best.max(-(v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / dist);
         }
     }
@@ -118,13 +123,13 @@ pub fn trace(
     let mut approach = Vec::with_capacity(frames as usize);
     let mut snapshots = Vec::new();
     let started = Instant::now();
-    let outcome = run_frames(solver.as_mut(), frames, |s, m| {
-        let (pos, vel, sphere) = (s.positions()?, s.velocities()?, s.sphere());
+    let outcome = solver.run_frames(frames, |s, m| {
+        let (pos, vel) = (s.positions()?, s.velocities()?);
         speeds.push(vel.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()).fold(0.0, f64::max));
-        approach.push(max_approach(&pos, &vel, sphere.as_ref()));
-        metrics.push(*m);
+        approach.push(max_approach(&pos, &vel, s.colliders()));
+        metrics.push(m.clone());
         if snapshot_at.contains(&m.frame) {
-            snapshots.push((m.frame, Snapshot::from_fabric(s.fabric(), &pos, sphere.as_ref())));
+            snapshots.push((m.frame, Snapshot::from_fabric(s.fabric(), &pos, s.colliders())));
         }
         bar.inc(1);
         Ok(())
@@ -188,11 +193,11 @@ pub fn time_windows(
     let mut window_s = Vec::with_capacity(w.runs);
     for run in 0..w.runs {
         if run > 0 {
-            solver.reset();
+            solver.reset()?;
         }
         let mut times = Vec::with_capacity(w.windows);
         let mut start = Instant::now();
-        run_frames(solver.as_mut(), w.frames_per_run(), |s, m| {
+        solver.run_frames(w.frames_per_run(), |s, m| {
             if m.frame % w.window_frames == 0 {
                 s.finish()?;
                 times.push(start.elapsed().as_secs_f64());

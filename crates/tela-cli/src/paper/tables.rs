@@ -18,7 +18,7 @@ pub fn snapshots(exp: &Comparison, prefix: &str) -> Table {
         format!("{prefix}_snapshots.csv"),
         &["method", "frame", "max_point_depth_m", "max_face_depth_m", "points_inside"],
     );
-    for r in Response::ALL {
+    for r in Response::PAPER {
         for &f in &exp.frames {
             if let Some(m) = exp.trace(r).at(f) {
                 t.push(vec![
@@ -64,7 +64,7 @@ fn whole_run_row(label: &str, t: &Trace) -> Vec<Cell> {
 /// Experiments 1 and 2 over the whole run: the worst frame of each figure.
 pub fn whole_run(exp: &Comparison, prefix: &str) -> Table {
     let mut t = Table::new(format!("{prefix}_whole_run.csv"), &WHOLE_RUN);
-    for r in Response::ALL {
+    for r in Response::PAPER {
         t.push(whole_run_row(r.name(), exp.trace(r)));
     }
     t
@@ -199,7 +199,7 @@ pub fn sweep(s: &Sweep) -> Table {
             "note",
         ],
     );
-    for r in Response::ALL {
+    for r in Response::PAPER {
         for p in s.of(r) {
             let note = match (&p.blew_up, p.from_exp1) {
                 (Some(e), _) => e.clone(),

@@ -228,7 +228,7 @@ fn reflect_static_paper_dt(exp1: &Comparison) -> Verdict {
 
 fn offset_of(t: &Trace) -> f64 {
     let fabric = tela::Fabric::from_scene(&t.scene);
-    t.scene.sphere.as_ref().map_or(0.0, |s| tela::collide::radius_offset(s.radius_m, fabric.structural_rest_m()))
+    t.scene.sphere.as_ref().map_or(0.0, |s| tela::radius_offset(s.radius_m, fabric.structural_rest_m()))
 }
 
 /// The largest swept dt below which reflect never let a point in, and the

@@ -4,8 +4,8 @@
 
 use std::sync::OnceLock;
 
-use tela::{Precision, Scene, Solver};
-use tela_gpu::{GpuContext, GpuOptions, GpuSolver, KernelPath};
+use tela::{Precision, Scene, Shape, Simulation};
+use tela_gpu::{GpuBackend, GpuContext, GpuOptions, KernelPath};
 
 /// The device every GPU test uses. No adapter is a failure, never a skip: CI
 /// installs lavapipe (`mesa-vulkan-drivers`), and a GPU test that silently
@@ -18,17 +18,36 @@ pub fn context() -> GpuContext {
     }
 }
 
-pub fn gpu(scene: &Scene, path: KernelPath) -> GpuSolver {
-    GpuSolver::with_context(scene, context(), GpuOptions { path })
-        .unwrap_or_else(|e| panic!("GpuSolver::with_context: {e}"))
+pub fn gpu_backend(scene: &Scene, path: KernelPath) -> GpuBackend {
+    GpuBackend::with_context(scene, context(), GpuOptions { path })
+        .unwrap_or_else(|e| panic!("GpuBackend::with_context: {e}"))
 }
 
-pub fn cpu64(scene: &Scene) -> Box<dyn Solver + Send> {
-    tela::cpu_solver(scene, Precision::F64)
+/// The scene on the GPU backend.
+pub fn gpu(scene: &Scene, path: KernelPath) -> Simulation {
+    Simulation::new(scene, Box::new(gpu_backend(scene, path)))
 }
 
-pub fn cpu32(scene: &Scene) -> Box<dyn Solver + Send> {
-    tela::cpu_solver(scene, Precision::F32)
+/// The GPU backend inside a simulation made by [`gpu`].
+pub fn backend_of(sim: &Simulation) -> &GpuBackend {
+    sim.backend().as_any().downcast_ref::<GpuBackend>().expect("a GPU simulation")
+}
+
+pub fn cpu64(scene: &Scene) -> Simulation {
+    Simulation::cpu(scene, Precision::F64)
+}
+
+pub fn cpu32(scene: &Scene) -> Simulation {
+    Simulation::cpu(scene, Precision::F32)
+}
+
+/// The first collider, a sphere: (centre, true radius, collision radius).
+pub fn sphere_of(sim: &Simulation) -> ([f64; 3], f64, f64) {
+    let c = sim.colliders().first().expect("scene has a collider");
+    match c.shape {
+        Shape::Sphere { radius } => (c.pose().translation, radius, radius + c.contact.offset),
+        _ => panic!("the first collider is not a sphere"),
+    }
 }
 
 /// A preset with a coarser step (stable: the paper grid's limit is above 1e-4 s)
@@ -40,7 +59,7 @@ pub fn contact_scene(preset: &str, gap_m: f64, dt_s: f64, substeps: i64) -> Scen
     s.solver.substeps = substeps;
     let fabric = tela::Fabric::from_scene(&s);
     let sphere = s.sphere.as_ref().expect("preset has a sphere");
-    let o = tela::collide::radius_offset(sphere.radius_m, fabric.structural_rest_m());
+    let o = tela::radius_offset(sphere.radius_m, fabric.structural_rest_m());
     s.cloth.origin_m[1] = sphere.center_m[1] + sphere.radius_m + o + gap_m;
     s.validate().expect("test scene is valid");
     s
@@ -56,7 +75,7 @@ pub fn max_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 }
 
 /// Steps `frames` frames.
-pub fn run(solver: &mut dyn Solver, frames: u64) {
+pub fn run(solver: &mut Simulation, frames: u64) {
     for _ in 0..frames {
         solver.step_frame().unwrap_or_else(|e| panic!("step_frame: {e}"));
     }

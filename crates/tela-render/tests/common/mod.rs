@@ -22,11 +22,11 @@ pub fn quick_paper_static() -> tela::Scene {
 pub fn paper_static_at_150() -> &'static Snapshot {
     static SNAP: OnceLock<Snapshot> = OnceLock::new();
     SNAP.get_or_init(|| {
-        let mut solver = tela::cpu_solver(&quick_paper_static(), tela::Precision::F64);
+        let mut solver = tela::Simulation::cpu(&quick_paper_static(), tela::Precision::F64);
         for _ in 0..150 {
             solver.step_frame().expect("paper-static steps");
         }
-        Snapshot::from_solver(solver.as_mut()).expect("positions read back")
+        Snapshot::from_simulation(&mut solver).expect("positions read back")
     })
 }
 

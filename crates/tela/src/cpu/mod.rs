@@ -2,15 +2,15 @@
 //! positions and velocities, one cache-friendly sweep per force evaluation,
 //! split into row bands on rayon's threads for large cloths.
 //!
-//! One step (SPEC §3, §4):
+//! One step (docs/physics.md §2-5):
 //! 1. `difference_high_parts`: cache `hi_a - hi_b` of every spring (the high
 //!    parts are fixed within a step).
 //! 2. Integrate: RK4 sweeps four times, each stage reading `x + h k` with the
 //!    offset `h k` in the low part (double-buffered, so bands never race);
 //!    symplectic Euler sweeps once; Verlet drifts, then sweeps once.
 //! 3. The last sweep adds the increments with two-sum into `hi + lo` and runs
-//!    `collide_sphere` on each block against the sphere's position at the end
-//!    of this step, while the block is in cache.
+//!    the collision response on each block against every collider's pose at
+//!    this step, while the block is in cache.
 
 // SoA kernels index several arrays with one counter.
 #![allow(clippy::needless_range_loop)]
@@ -21,19 +21,21 @@ mod forces;
 mod integrate;
 mod soa;
 
+use std::any::Any;
+
 use chunks::Split;
-use contact::{collide_sphere, PointsMut, SphereStep};
+use contact::{collide_general, collide_sphere, PointsMut, StepCollider};
 use forces::{Band, Body, FamilyT, StageInput};
 use integrate::{load_state_as_next, verlet_kick_drift, StateView, Update};
 use soa::{Compensated, Soa};
 
-use crate::collide::{radius_offset, SphereTrack};
+use crate::colliders::{ColliderAt, ColliderFrame};
 use crate::error::SolverError;
 use crate::fabric::Fabric;
-use crate::metrics::{self, FrameMetrics, SphereAt};
+use crate::metrics::{self, FrameMetrics};
 use crate::real::Real;
-use crate::scene::{Integrator, Response, Scene};
-use crate::solver::{Precision, Solver, SolverInfo};
+use crate::scene::{Integrator, Scene};
+use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 
 /// Cloths with at least this many points run their sweeps on rayon's threads.
 pub const PARALLEL_POINTS: usize = 4096;
@@ -61,10 +63,10 @@ struct StageBuffers<T> {
     v: Soa<T>,
 }
 
-pub struct CpuSolver<T: Real> {
+/// The CPU backend in float type `T` (`f32`: two-float state; `f64`: the reference).
+pub struct CpuBackend<T: Real> {
     scene: Scene,
     fabric: Fabric,
-    response: Response,
     nx: usize,
     parallel: bool,
     threads: usize,
@@ -89,28 +91,18 @@ pub struct CpuSolver<T: Real> {
     verlet_accel_valid: bool,
     /// Verlet's positions at the step's start (it moves points before its sweep).
     verlet_prev: Compensated<T>,
-    sphere: Option<SphereTrack>,
-    sphere_start: Option<SphereTrack>,
-    frame: u64,
-    steps: u64,
+    /// The colliders of the step being taken.
+    step_colliders: Vec<StepCollider>,
     scratch_pos: Vec<[f64; 3]>,
     scratch_vel: Vec<[f64; 3]>,
 }
 
-/// Builds the CPU solver for `precision`.
-pub fn cpu_solver(scene: &Scene, precision: Precision) -> Box<dyn Solver + Send> {
+/// Builds the CPU backend for `precision`.
+pub fn cpu_backend(scene: &Scene, precision: Precision) -> Box<dyn Backend> {
     match precision {
-        Precision::F32 => Box::new(CpuSolver::<f32>::new(scene, CpuOptions::default())),
-        Precision::F64 => Box::new(CpuSolver::<f64>::new(scene, CpuOptions::default())),
+        Precision::F32 => Box::new(CpuBackend::<f32>::new(scene, CpuOptions::default())),
+        Precision::F64 => Box::new(CpuBackend::<f64>::new(scene, CpuOptions::default())),
     }
-}
-
-/// The sphere of a scene with its radius offset resolved (SPEC §4).
-pub fn sphere_track(scene: &Scene, fabric: &Fabric) -> Option<SphereTrack> {
-    scene.sphere.as_ref().map(|s| {
-        let o = if scene.collision.radius_offset { radius_offset(s.radius_m, fabric.structural_rest_m()) } else { 0.0 };
-        SphereTrack::new(s, o)
-    })
 }
 
 /// The whole cloth's per-point state as one splittable view.
@@ -144,7 +136,7 @@ struct SweepCtx<'a, T> {
     input: StageInput<'a, T>,
     body: Body<'a, T>,
     update: Update<T>,
-    sphere: Option<SphereStep>,
+    colliders: &'a [StepCollider],
     /// Step-start positions of all points when the sweep's own block copy
     /// would be too late (Verlet).
     prev: Option<[[&'a [T]; 3]; 2]>,
@@ -184,8 +176,8 @@ fn sweep_band<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: Sta
         let (p0, len) = (j0 * nx, (j1 - j0) * nx);
         band.gather(fams, ctx.body, nx, p0, len);
         let mut block = state.sub(p0 - state.start, len);
-        let contact = ctx.sphere.filter(|_| ctx.update.moves_points());
-        if contact.is_some() && ctx.prev.is_none() {
+        let contact = !ctx.colliders.is_empty() && ctx.update.moves_points();
+        if contact && ctx.prev.is_none() {
             for d in 0..3 {
                 band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
                 band.prev_lo.c[d][..len].copy_from_slice(block.pos_lo[d]);
@@ -193,18 +185,12 @@ fn sweep_band<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: Sta
         }
         let kv = ctx.input.v.map(|c| &c[p0..p0 + len]);
         ctx.update.apply(&mut block, band.accel.refs().map(|c| &c[..len]), kv);
-        if let Some(sphere) = contact {
+        if contact {
             let prev = match ctx.prev {
                 Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
                 None => [band.prev_hi.refs().map(|c| &c[..len]), band.prev_lo.refs().map(|c| &c[..len])],
             };
-            let pts = PointsMut {
-                pos_hi: block.pos_hi.each_mut().map(|c| &mut **c),
-                pos_lo: block.pos_lo.each_mut().map(|c| &mut **c),
-                vel_hi: block.vel_hi.each_mut().map(|c| &mut **c),
-                vel_lo: block.vel_lo.each_mut().map(|c| &mut **c),
-            };
-            collide_sphere(pts, prev, &ctx.body.free[p0..p0 + len], sphere);
+            collide_block(&mut block, prev, &ctx.body.free[p0..p0 + len], ctx.colliders);
         }
         if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
             load_state_as_next(&mut block);
@@ -214,7 +200,30 @@ fn sweep_band<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: Sta
     }
 }
 
-impl<T: Real> CpuSolver<T> {
+/// Every collider in order: the paper's sphere methods on their fast path,
+/// runs of the others through the general one.
+fn collide_block<T: Real>(block: &mut StateView<'_, T>, prev: [[&[T]; 3]; 2], free: &[T], colliders: &[StepCollider]) {
+    let mut k = 0;
+    while k < colliders.len() {
+        let pts = PointsMut {
+            pos_hi: block.pos_hi.each_mut().map(|c| &mut **c),
+            pos_lo: block.pos_lo.each_mut().map(|c| &mut **c),
+            vel_hi: block.vel_hi.each_mut().map(|c| &mut **c),
+            vel_lo: block.vel_lo.each_mut().map(|c| &mut **c),
+        };
+        if let Some(sphere) = colliders[k].as_sphere() {
+            collide_sphere(pts, prev, free, sphere);
+            k += 1;
+        } else {
+            let run = colliders[k..].iter().take_while(|c| c.as_sphere().is_none()).count();
+            collide_general(pts, prev, free, &colliders[k..k + run]);
+            k += run;
+        }
+    }
+}
+
+impl<T: Real> CpuBackend<T> {
+    /// The backend for `scene`, its cloth at rest.
     pub fn new(scene: &Scene, options: CpuOptions) -> Self {
         let fabric = Fabric::from_scene(scene);
         let (nx, ny, n) = (fabric.nx, fabric.ny, fabric.points());
@@ -226,10 +235,8 @@ impl<T: Real> CpuSolver<T> {
         let bands = (0..nbands)
             .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
             .collect();
-        let sphere = sphere_track(scene, &fabric);
         let zeros = || StageBuffers { lo: Soa::zeros(n), v: Soa::zeros(n) };
         let mut s = Self {
-            response: scene.collision.response,
             nx,
             parallel,
             threads: nbands,
@@ -249,16 +256,13 @@ impl<T: Real> CpuSolver<T> {
             accel: Soa::zeros(n),
             verlet_accel_valid: false,
             verlet_prev: Compensated::from_f64(&fabric.rest_positions),
-            sphere_start: sphere.clone(),
-            sphere,
-            frame: 0,
-            steps: 0,
+            step_colliders: Vec::new(),
             scratch_pos: Vec::with_capacity(n),
             scratch_vel: Vec::with_capacity(n),
             fabric,
             scene: scene.clone(),
         };
-        s.reset();
+        s.reset_state();
         s
     }
 
@@ -274,7 +278,7 @@ impl<T: Real> CpuSolver<T> {
     }
 
     /// One force evaluation over the whole cloth, `update` applied per block.
-    fn sweep(&mut self, update: Update<T>, sphere: Option<SphereStep>) {
+    fn sweep(&mut self, update: Update<T>, collide: bool) {
         let (cur, next) = {
             let [a, b] = &mut self.stage;
             if self.cur == 0 {
@@ -291,7 +295,7 @@ impl<T: Real> CpuSolver<T> {
             input: StageInput { lo: cur.lo.refs(), v: cur.v.refs() },
             body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
             update,
-            sphere,
+            colliders: if collide { &self.step_colliders } else { &[] },
             prev: matches!(update, Update::VerletKick { .. }).then_some(verlet_prev),
         };
         let state = state_view(&mut self.pos, &mut self.vel, &mut self.sum_x, &mut self.sum_v, next, &mut self.accel);
@@ -301,24 +305,24 @@ impl<T: Real> CpuSolver<T> {
         }
     }
 
-    fn rk4_step(&mut self, sphere: Option<SphereStep>) {
+    fn rk4_step(&mut self) {
         let dt = self.dt;
         let half = dt * T::of(0.5);
         let two = T::of(2.0);
-        self.sweep(Update::Rk4Stage { w: T::one(), h: half }, None);
-        self.sweep(Update::Rk4Stage { w: two, h: half }, None);
-        self.sweep(Update::Rk4Stage { w: two, h: dt }, None);
-        self.sweep(Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) }, sphere);
+        self.sweep(Update::Rk4Stage { w: T::one(), h: half }, false);
+        self.sweep(Update::Rk4Stage { w: two, h: half }, false);
+        self.sweep(Update::Rk4Stage { w: two, h: dt }, false);
+        self.sweep(Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) }, true);
     }
 
-    fn verlet_step(&mut self, sphere: Option<SphereStep>) {
+    fn verlet_step(&mut self) {
         let (dt, half) = (self.dt, self.dt * T::of(0.5));
         if !self.verlet_accel_valid {
             self.difference_high_parts();
-            self.sweep(Update::StoreAccel, None);
+            self.sweep(Update::StoreAccel, false);
             self.verlet_accel_valid = true;
         }
-        if sphere.is_some() {
+        if !self.step_colliders.is_empty() {
             self.verlet_prev.hi.copy_from(&self.pos.hi);
             self.verlet_prev.lo.copy_from(&self.pos.lo);
         }
@@ -327,7 +331,7 @@ impl<T: Real> CpuSolver<T> {
         verlet_kick_drift(view, half, dt);
         self.cur ^= 1;
         self.difference_high_parts();
-        self.sweep(Update::VerletKick { half }, sphere);
+        self.sweep(Update::VerletKick { half }, true);
     }
 
     /// Makes the state itself the current stage input.
@@ -340,77 +344,108 @@ impl<T: Real> CpuSolver<T> {
         }
     }
 
-    fn step(&mut self, center: Option<([f64; 3], f64)>) {
-        let sphere = center.map(|(center, big_r)| SphereStep { center, big_r, response: self.response });
+    fn step(&mut self) {
         match self.scene.solver.integrator {
             Integrator::Rk4 => {
                 self.difference_high_parts();
-                self.rk4_step(sphere);
+                self.rk4_step();
             }
             Integrator::SymplecticEuler => {
                 self.difference_high_parts();
-                self.sweep(Update::Euler { dt: self.dt }, sphere);
+                self.sweep(Update::Euler { dt: self.dt }, true);
             }
-            Integrator::Verlet => self.verlet_step(sphere),
+            Integrator::Verlet => self.verlet_step(),
         }
-        self.steps += 1;
+    }
+
+    /// Rest positions, zero velocity, no integrator memory.
+    fn reset_state(&mut self) {
+        self.pos = Compensated::from_f64(&self.fabric.rest_positions);
+        self.vel = Compensated::from_f64(&vec![[0.0; 3]; self.fabric.points()]);
+        self.after_state_write();
+        self.verlet_accel_valid = false;
+    }
+
+    /// Clears the sums and makes the state the next stage's input.
+    fn after_state_write(&mut self) {
+        for s in [&mut self.sum_x, &mut self.sum_v] {
+            s.fill_zero();
+        }
+        self.load_state_stage();
     }
 }
 
-impl<T: Real> Solver for CpuSolver<T> {
-    fn info(&self) -> SolverInfo {
-        SolverInfo {
+fn soa_rows<T: Real>(s: &Soa<T>) -> Vec<[f64; 3]> {
+    (0..s.c[0].len()).map(|p| std::array::from_fn(|d| s.c[d][p].f64())).collect()
+}
+
+fn soa_of<T: Real>(rows: &[[f64; 3]]) -> Soa<T> {
+    Soa { c: std::array::from_fn(|d| rows.iter().map(|r| T::of(r[d])).collect()) }
+}
+
+impl<T: Real> Backend for CpuBackend<T> {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
             backend: "cpu".into(),
             precision: if T::NAME == "f64" { Precision::F64 } else { Precision::F32 },
-            integrator: self.scene.solver.integrator,
-            response: self.response,
             threads: self.threads,
             device: cpu_name(),
         }
     }
-    fn scene(&self) -> &Scene {
-        &self.scene
-    }
-    fn fabric(&self) -> &Fabric {
-        &self.fabric
-    }
-    fn frame(&self) -> u64 {
-        self.frame
-    }
-    fn time_s(&self) -> f64 {
-        self.steps as f64 * self.scene.solver.dt_s
-    }
 
-    fn step_frame(&mut self) -> Result<(), SolverError> {
+    fn step_frame(&mut self, colliders: &[ColliderFrame]) -> Result<(), SolverError> {
         let substeps = self.scene.substeps();
-        let track = self.sphere.clone();
-        let end = track.as_ref().map(|t| t.frame_end());
+        let dt = self.scene.solver.dt_s;
         for s in 1..=substeps {
-            let at = track.as_ref().zip(end).map(|(t, e)| (t.center_at(e, s, substeps), t.collision_radius()));
-            self.step(at);
+            self.step_colliders.clear();
+            self.step_colliders.extend(colliders.iter().map(|c| StepCollider::new(c, s, substeps, dt)));
+            self.step();
         }
-        if let Some(t) = &mut self.sphere {
-            t.finish_frame();
-        }
-        self.frame += 1;
         Ok(())
     }
 
-    fn metrics(&mut self) -> Result<FrameMetrics, SolverError> {
+    fn reset(&mut self) -> Result<(), SolverError> {
+        self.reset_state();
+        Ok(())
+    }
+
+    fn read_points(&mut self) -> Result<PointState, SolverError> {
+        Ok(PointState {
+            pos_hi: soa_rows(&self.pos.hi),
+            pos_lo: soa_rows(&self.pos.lo),
+            vel_hi: soa_rows(&self.vel.hi),
+            vel_lo: soa_rows(&self.vel.lo),
+            verlet_accel: self.verlet_accel_valid.then(|| soa_rows(&self.accel)),
+        })
+    }
+
+    fn write_points(&mut self, s: &PointState) -> Result<(), SolverError> {
+        self.pos = Compensated { hi: soa_of(&s.pos_hi), lo: soa_of(&s.pos_lo) };
+        self.vel = Compensated { hi: soa_of(&s.vel_hi), lo: soa_of(&s.vel_lo) };
+        match &s.verlet_accel {
+            Some(a) => {
+                self.accel = soa_of(a);
+                self.verlet_accel_valid = true;
+            }
+            None => {
+                self.accel.fill_zero();
+                self.verlet_accel_valid = false;
+            }
+        }
+        self.after_state_write();
+        Ok(())
+    }
+
+    fn metrics(&mut self, colliders: &[ColliderAt]) -> Result<FrameMetrics, SolverError> {
         self.pos.to_f64(&mut self.scratch_pos);
         self.vel.to_f64(&mut self.scratch_vel);
-        // Metrics are of the frame just finished: the sphere where it stood at its end.
-        let sphere = self.sphere.as_ref().map(|t| SphereAt { center: t.center, radius: t.radius });
-        let mut m = metrics::compute(
+        Ok(metrics::compute(
             &self.fabric,
             self.scene.solver.gravity_m_s2,
             &self.scratch_pos,
             &self.scratch_vel,
-            sphere,
-        );
-        m.frame = self.frame;
-        m.time_s = self.time_s();
-        Ok(m)
+            colliders,
+        ))
     }
 
     fn positions(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {
@@ -425,31 +460,8 @@ impl<T: Real> Solver for CpuSolver<T> {
         Ok(out)
     }
 
-    fn sphere(&self) -> Option<SphereTrack> {
-        self.sphere.clone()
-    }
-
-    fn set_response(&mut self, response: Response) {
-        self.response = response;
-    }
-
-    fn set_sphere_center(&mut self, center: [f64; 3]) {
-        if let Some(t) = &mut self.sphere {
-            t.set_center(center);
-        }
-    }
-
-    fn reset(&mut self) {
-        self.pos = Compensated::from_f64(&self.fabric.rest_positions);
-        self.vel = Compensated::from_f64(&vec![[0.0; 3]; self.fabric.points()]);
-        for s in [&mut self.sum_x, &mut self.sum_v, &mut self.accel] {
-            s.fill_zero();
-        }
-        self.load_state_stage();
-        self.sphere = self.sphere_start.clone();
-        self.verlet_accel_valid = false;
-        self.frame = 0;
-        self.steps = 0;
+    fn as_any(&self) -> &dyn Any {
+        self
     }
 }
 
