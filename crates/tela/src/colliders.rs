@@ -26,12 +26,15 @@ impl Default for Pose {
 }
 
 impl Pose {
+    /// A pose from a translation and a unit quaternion.
     pub fn new(translation: DVec3, rotation: DQuat) -> Self {
         Self { translation: translation.to_array(), rotation: rotation.to_array() }
     }
+    /// The translation as a vector.
     pub fn t(&self) -> DVec3 {
         DVec3::from_array(self.translation)
     }
+    /// The rotation as a quaternion.
     pub fn q(&self) -> DQuat {
         DQuat::from_array(self.rotation)
     }
@@ -70,6 +73,7 @@ pub fn euler_xyz_deg(deg: [f64; 3]) -> DQuat {
 /// What the cloth does on contact with one collider.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ContactModel {
+    /// Which response the collider applies.
     pub response: Response,
     /// Radius offset `o` in m (0 when switched off, or for a plane).
     pub offset: f64,
@@ -97,8 +101,11 @@ pub struct ColliderState {
 pub struct Collider {
     /// `collider[k]` or `sphere`, for reports.
     pub name: String,
+    /// The shape's kind, as the scene names it.
     pub kind: ShapeKind,
+    /// The shape in its own frame.
     pub shape: Shape,
+    /// Response, radius offset, restitution and friction.
     pub contact: ContactModel,
     /// The pose as the scene defines it.
     pub base: Pose,
@@ -110,10 +117,15 @@ pub struct Collider {
 /// One collider as a backend steps it through a frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColliderFrame {
+    /// The shape's kind, as the scene names it.
     pub kind: ShapeKind,
+    /// The shape in its own frame.
     pub shape: Shape,
+    /// Response, radius offset, restitution and friction.
     pub contact: ContactModel,
+    /// The pose at the frame's start.
     pub start: Pose,
+    /// The pose at the frame's end.
     pub end: Pose,
 }
 
@@ -127,7 +139,9 @@ impl ColliderFrame {
 /// Where a collider is for metrics: its shape and pose at the end of a frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColliderAt {
+    /// The shape in its own frame.
     pub shape: Shape,
+    /// Where the shape stands.
     pub pose: Pose,
 }
 
@@ -155,10 +169,12 @@ impl Collider {
         self.state.pose
     }
 
+    /// The motion state (for [`crate::State`]).
     pub fn state(&self) -> ColliderState {
         self.state
     }
 
+    /// Puts back a motion state read with [`Collider::state`].
     pub fn set_state(&mut self, s: ColliderState) {
         self.state = s;
     }
@@ -168,6 +184,7 @@ impl Collider {
         self.state = self.initial;
     }
 
+    /// How the collider moves.
     pub fn motion(&self) -> &Motion {
         &self.motion
     }
@@ -220,6 +237,7 @@ impl Collider {
         }
     }
 
+    /// Switches the response (live, e.g. from the viewer).
     pub fn set_response(&mut self, r: Response) {
         self.contact.response = r;
     }

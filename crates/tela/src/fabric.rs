@@ -8,15 +8,19 @@
 
 use crate::scene::{Plane, Scene, SpringFamilyParams};
 
-/// Spring type (SPEC §2).
+/// Spring type (docs/physics.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SpringKind {
+    /// Grid neighbours, rest length = spacing.
     Structural,
+    /// Both diagonals of each cell.
     Shear,
+    /// Neighbours two apart.
     Bend,
 }
 
 impl SpringKind {
+    /// The name used in scene files.
     pub fn name(self) -> &'static str {
         match self {
             Self::Structural => "structural",
@@ -29,7 +33,9 @@ impl SpringKind {
 /// All springs `(i, j) -> (i + di, j + dj)` of one direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Family {
+    /// Which type of spring.
     pub kind: SpringKind,
+    /// Grid step from the first point to the second along i.
     pub di: i32,
     /// Always >= 0.
     pub dj: u32,
@@ -56,6 +62,7 @@ impl Family {
     pub fn j_range(&self, ny: usize) -> std::ops::Range<usize> {
         0..ny.saturating_sub(self.dj as usize)
     }
+    /// Springs of this family on an `nx x ny` grid.
     pub fn count(&self, nx: usize, ny: usize) -> usize {
         self.i_range(nx).len() * self.j_range(ny).len()
     }
@@ -64,22 +71,28 @@ impl Family {
 /// Topology, rest state and masses of one cloth.
 #[derive(Debug, Clone)]
 pub struct Fabric {
+    /// Points along the first axis.
     pub nx: usize,
+    /// Points along the second axis.
     pub ny: usize,
     /// Grid spacing along i and j in m.
     pub dx: f64,
+    /// Grid spacing along the second axis in m.
     pub dy: f64,
+    /// The spring families, each a direction of one type.
     pub families: Vec<Family>,
     /// Mass of every point in kg (pinned points too: it matters for energy only).
     pub point_mass: f64,
     /// 0 for pinned points, `1 / point_mass` otherwise.
     pub inv_mass: Vec<f64>,
+    /// Indices of the pinned points.
     pub pins: Vec<usize>,
     /// Starting positions in m.
     pub rest_positions: Vec<[f64; 3]>,
 }
 
 impl Fabric {
+    /// The fabric of a (validated) scene.
     pub fn from_scene(scene: &Scene) -> Self {
         let (nx, ny) = (scene.nx(), scene.ny());
         let c = &scene.cloth;
@@ -122,14 +135,17 @@ impl Fabric {
         Self { nx, ny, dx, dy, families, point_mass, inv_mass, pins, rest_positions }
     }
 
+    /// Mass points.
     pub fn points(&self) -> usize {
         self.nx * self.ny
     }
 
+    /// Springs of one type.
     pub fn spring_count(&self, kind: SpringKind) -> usize {
         self.families.iter().filter(|f| f.kind == kind).map(|f| f.count(self.nx, self.ny)).sum()
     }
 
+    /// Springs of every type.
     pub fn total_springs(&self) -> usize {
         self.families.iter().map(|f| f.count(self.nx, self.ny)).sum()
     }

@@ -1,4 +1,4 @@
-//! Per-frame figures (SPEC §6), computed from positions in f64.
+//! Per-frame figures (docs/physics.md §6), computed from positions in f64.
 //!
 //! - `max_point_depth_m`: deepest mass point inside the true radius `r`, 0 if none.
 //! - `max_face_depth_m`: `r` minus the distance from the centre to the nearest
@@ -43,15 +43,23 @@ impl ContactFigures {
 /// worst over all colliders, and per collider in `colliders`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct FrameMetrics {
+    /// Frames completed.
     pub frame: u64,
+    /// Simulated time in s.
     pub time_s: f64,
+    /// Deepest mass point inside any collider's true surface, m (0 if none).
     pub max_point_depth_m: f64,
+    /// Deepest point of any cloth triangle inside any collider's true surface, m (0 if none).
     pub max_face_depth_m: f64,
     /// Points inside any collider (a point inside two counts twice).
     pub points_inside: u64,
+    /// Kinetic energy in J.
     pub kinetic_j: f64,
+    /// Gravitational plus elastic energy in J.
     pub potential_j: f64,
+    /// Largest spring strain `(|x_ij| - l) / l`.
     pub max_strain: f64,
+    /// Every position and velocity is finite.
     pub finite: bool,
     /// Per collider, in the scene's order.
     #[serde(default)]

@@ -79,12 +79,16 @@ pub struct Scene {
     /// Scene name (default: the file stem or preset name).
     #[serde(default)]
     pub name: String,
+    /// The cloth: grid, size, mass, placement, pins.
     #[serde(default)]
     pub cloth: ClothParams,
+    /// The spring types and their constants.
     #[serde(default)]
     pub springs: SpringParams,
+    /// Integrator, time step, frames, gravity.
     #[serde(default)]
     pub solver: SolverParams,
+    /// The `[sphere]`'s response and offset (the original format).
     #[serde(default)]
     pub collision: CollisionParams,
     /// The sphere collider of the original format; none if the table is absent.
@@ -106,6 +110,7 @@ pub enum Plane {
     Xy,
 }
 
+/// `[cloth]`: the grid and where it starts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClothParams {
@@ -176,6 +181,7 @@ impl SpringFamilyParams {
     }
 }
 
+/// `[springs]`: each spring type.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SpringParams {
@@ -207,7 +213,9 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// Every integrator.
     pub const ALL: [Integrator; 3] = [Self::Rk4, Self::SymplecticEuler, Self::Verlet];
+    /// The name used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Self::Rk4 => "rk4",
@@ -234,6 +242,7 @@ impl std::str::FromStr for Integrator {
     }
 }
 
+/// `[solver]`: time stepping.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverParams {
@@ -294,6 +303,7 @@ impl std::str::FromStr for Response {
     }
 }
 
+/// `[collision]`: how the original format's `[sphere]` responds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CollisionParams {
@@ -309,6 +319,7 @@ impl Default for CollisionParams {
     }
 }
 
+/// `[sphere]`: the original format's one sphere collider.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereParams {
@@ -513,6 +524,7 @@ impl Scene {
         })
     }
 
+    /// Loads and validates a scene file.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| SceneError::Io { path: PathBuf::from(path), message: e.to_string() })?;
@@ -536,19 +548,24 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The scene as TOML (it parses back to the same scene).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a validated scene always serializes")
     }
 
+    /// Points along the first axis.
     pub fn nx(&self) -> usize {
         self.cloth.nx as usize
     }
+    /// Points along the second axis.
     pub fn ny(&self) -> usize {
         self.cloth.ny as usize
     }
+    /// Mass points.
     pub fn points(&self) -> usize {
         self.nx() * self.ny()
     }
+    /// Steps per frame.
     pub fn substeps(&self) -> u32 {
         self.solver.substeps as u32
     }
@@ -872,8 +889,11 @@ fn validate_motion(key: &str, m: &Motion, shape: ShapeKind) -> Result<(), Invali
 /// A validation failure: which key, what is wrong, what would fix it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Invalid {
+    /// The key, e.g. `cloth.nx` or `collider[2].normal`.
     pub key: String,
+    /// What is wrong with its value.
     pub problem: String,
+    /// What would fix it.
     pub fix: String,
 }
 

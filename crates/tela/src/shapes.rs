@@ -8,14 +8,32 @@ use glam::DVec3;
 /// A collider's shape about its reference point (the local origin).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
-    /// Ball of `radius` about the origin.
-    Sphere { radius: f64 },
-    /// The segment `a..b` swept by `radius`.
-    Capsule { a: DVec3, b: DVec3, radius: f64 },
-    /// The half-space `normal . p < 0` is inside; `normal` is unit length.
-    Plane { normal: DVec3 },
-    /// Box of outer half size `half` whose edges are rounded by `rounding`.
-    Box { half: DVec3, rounding: f64 },
+    /// Ball about the origin.
+    Sphere {
+        /// Radius in m.
+        radius: f64,
+    },
+    /// A segment swept by a ball.
+    Capsule {
+        /// First end of the axis, in m.
+        a: DVec3,
+        /// Second end of the axis, in m.
+        b: DVec3,
+        /// Radius in m.
+        radius: f64,
+    },
+    /// The half-space `normal . p < 0` is inside.
+    Plane {
+        /// Outward unit normal.
+        normal: DVec3,
+    },
+    /// A box about the origin, along the local axes, with rounded edges.
+    Box {
+        /// Outer half size in m.
+        half: DVec3,
+        /// Edge rounding radius in m.
+        rounding: f64,
+    },
 }
 
 /// Bisection steps for entry points: the bracket shrinks to 2^-60 of the step.

@@ -59,6 +59,7 @@ impl std::str::FromStr for Precision {
 pub struct BackendInfo {
     /// `"cpu"` or `"gpu"`.
     pub backend: String,
+    /// Float type of the state.
     pub precision: Precision,
     /// Threads (CPU) or invocations per dispatch (GPU).
     pub threads: usize,
@@ -71,7 +72,9 @@ pub struct BackendInfo {
 pub struct SolverInfo {
     /// `"cpu"` or `"gpu"`.
     pub backend: String,
+    /// Float type of the state.
     pub precision: Precision,
+    /// The scene's integrator.
     pub integrator: Integrator,
     /// The first collider's response (the scene's `collision.response` without colliders).
     pub response: Response,
@@ -116,6 +119,7 @@ pub struct State {
     pub frame: u64,
     /// Steps completed (the time is `steps * dt`).
     pub steps: u64,
+    /// Every point's state.
     pub points: PointState,
     /// Each collider's pose and motion state, in the scene's order.
     pub colliders: Vec<ColliderState>,
@@ -123,6 +127,7 @@ pub struct State {
 
 /// The physics of one device. See the module docs for what it is given.
 pub trait Backend: Send {
+    /// What the backend is.
     fn info(&self) -> BackendInfo;
     /// Runs one frame of `substeps` steps against `colliders`. A device
     /// backend may return once the work is submitted: see [`Backend::finish`].
@@ -174,6 +179,7 @@ impl Simulation {
         Self::new(scene, crate::cpu::cpu_backend(scene, precision))
     }
 
+    /// What the simulation runs on.
     pub fn info(&self) -> SolverInfo {
         let b = self.backend.info();
         SolverInfo {
@@ -185,9 +191,11 @@ impl Simulation {
             device: b.device,
         }
     }
+    /// The scene.
     pub fn scene(&self) -> &Scene {
         &self.scene
     }
+    /// The scene's fabric.
     pub fn fabric(&self) -> &Fabric {
         &self.fabric
     }
@@ -203,9 +211,11 @@ impl Simulation {
     pub fn colliders(&self) -> &[Collider] {
         &self.colliders
     }
+    /// The backend (e.g. to downcast to a GPU backend for drawing).
     pub fn backend(&self) -> &dyn Backend {
         self.backend.as_ref()
     }
+    /// The backend, mutably.
     pub fn backend_mut(&mut self) -> &mut dyn Backend {
         self.backend.as_mut()
     }
@@ -237,9 +247,11 @@ impl Simulation {
         Ok(m)
     }
 
+    /// Positions (hi + lo) in m.
     pub fn positions(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {
         self.backend.positions()
     }
+    /// Velocities (hi + lo) in m/s.
     pub fn velocities(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {
         self.backend.velocities()
     }

@@ -19,6 +19,7 @@ use serde::Serialize;
 use crate::fabric::Fabric;
 use crate::scene::{Integrator, Scene};
 
+/// The largest stable time step of a scene and what limits it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StabilityEstimate {
     /// Largest stable time step in s.
@@ -32,6 +33,7 @@ pub struct StabilityEstimate {
 }
 
 impl StabilityEstimate {
+    /// What limits the step, in words.
     pub fn reason(&self) -> String {
         format!(
             "limited by {}: omega_max = {:.3e} rad/s, damping rate c/m = {:.3e} 1/s",
@@ -43,6 +45,7 @@ impl StabilityEstimate {
 const PATCH: i64 = 32;
 const ITERATIONS: usize = 400;
 
+/// The stable-step estimate of `scene` with `integrator` (see the module docs).
 pub fn estimate(scene: &Scene, integrator: Integrator) -> StabilityEstimate {
     let (kappa, gamma) = extreme_rates(scene);
     let dt_max_s = largest_stable_dt(integrator, kappa, gamma);

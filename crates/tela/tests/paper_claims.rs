@@ -1,5 +1,5 @@
-//! The paper's claims (SPEC §6), checked from metrics. Figures in brackets
-//! are those of an independent f64 implementation of SPEC.
+//! The paper's claims (docs/physics.md §6), checked from metrics. Figures in brackets
+//! are those of an independent f64 implementation of the model in docs/physics.md.
 
 use tela::{FrameMetrics, Precision, Response, Scene, Simulation};
 

@@ -465,7 +465,7 @@ fn verdicts_md(r: &Results) -> String {
     for v in &r.verdicts {
         s.push_str(&verdict_md(v));
     }
-    s.push_str("\nHow the figures are measured (SPEC §6), at the end of every frame, in f64 from the positions:\n\n");
+    s.push_str("\nHow the figures are measured (docs/physics.md §6), at the end of every frame, in f64 from the positions:\n\n");
     s.push_str(
         "- `max_point_depth_m`: how far the deepest mass point is inside the sphere's true radius r (0: none).\n",
     );

@@ -178,7 +178,7 @@ impl Timing {
 
 /// Times `runs` runs of `windows` windows of `window_frames` frames on one
 /// solver, reset between runs. A frame is the scene's substeps with collision,
-/// plus the per-frame metrics read-back that [`run_frames`] does.
+/// plus the per-frame metrics read-back that [`tela::Simulation::run_frames`] does.
 pub fn time_windows(
     scene: &Scene,
     backend: Backend,

@@ -16,7 +16,7 @@
 //! computes them itself (a halo), so bands share nothing they write.
 //!
 //! Spring vectors are `(hi_a - hi_b) + (lo_a - lo_b)`, where `lo` carries the
-//! compensated low part plus the RK4 stage offset (SPEC §3). Within one step
+//! compensated low part plus the RK4 stage offset (docs/physics.md §3). Within one step
 //! the high parts do not change, so `hi_a - hi_b` is computed once per step
 //! (`difference_high_parts`) and reused by every stage.
 

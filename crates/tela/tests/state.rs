@@ -1,0 +1,89 @@
+//! `State` is a value: read at frame k and written into a fresh simulation of
+//! the same scene, it continues bit for bit as the original does, for every
+//! integrator and precision, with moving colliders (the paper's lerp carries
+//! a target that swaps, keyframes depend on the clock). Reset replays frame 0.
+
+use tela::{Integrator, Precision, Scene, Simulation};
+
+fn scene(preset: &str, integrator: Integrator) -> Scene {
+    let mut s = Scene::load(preset).expect("preset");
+    s.solver.integrator = integrator;
+    if preset.starts_with("paper") {
+        // Coarser steps (stable at 32 x 32), so that a few frames reach the sphere.
+        s.solver.dt_s = 5e-5;
+        s.solver.substeps = 40;
+        s.cloth.origin_m[1] = 0.802;
+    }
+    s.validate().expect("valid");
+    s
+}
+
+/// Positions, velocities and metrics rows of `frames` more frames.
+fn continue_run(sim: &mut Simulation, frames: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<String>) {
+    let mut rows = Vec::new();
+    sim.run_frames(frames, |_, m| {
+        rows.push(m.csv_row());
+        Ok(())
+    })
+    .expect("frames");
+    (sim.positions().expect("positions"), sim.velocities().expect("velocities"), rows)
+}
+
+/// Whether some point is within 1 mm of some collider's collision surface.
+fn in_contact(sim: &mut Simulation) -> bool {
+    let pos = sim.positions().expect("positions");
+    sim.colliders().iter().any(|c| {
+        pos.iter().any(|p| {
+            let local = c.pose().inverse_apply(tela::DVec3::from_array(*p));
+            c.shape.sdf(local) - c.contact.offset < 1e-3
+        })
+    })
+}
+
+#[test]
+fn a_state_written_back_continues_bit_for_bit() {
+    // capsule-arm is saved just after its arm starts to swing (0.5 s).
+    for (preset, warm) in [("paper-moving", 12), ("capsule-arm", 130)] {
+        for integrator in Integrator::ALL {
+            for precision in [Precision::F32, Precision::F64] {
+                let s = scene(preset, integrator);
+                let mut a = Simulation::cpu(&s, precision);
+                continue_run(&mut a, warm);
+                let saved = a.state().expect("state");
+                let original = continue_run(&mut a, 10);
+                let mut b = Simulation::cpu(&s, precision);
+                b.set_state(&saved).expect("set_state");
+                assert_eq!((b.frame(), b.time_s()), (warm, saved.steps as f64 * s.solver.dt_s));
+                let resumed = continue_run(&mut b, 10);
+                let what = format!("{preset}, {}, {}", integrator.name(), precision.name());
+                assert!(in_contact(&mut a), "{what}: the run never reached a collider");
+                assert!(original.0 == resumed.0, "{what}: positions differ after resuming");
+                assert!(original.1 == resumed.1, "{what}: velocities differ after resuming");
+                assert!(original.2 == resumed.2, "{what}: metrics rows differ after resuming");
+                // A state read again is the same value.
+                assert!(a.state().expect("state") == b.state().expect("state"), "{what}: the states read back differ");
+            }
+        }
+    }
+}
+
+#[test]
+fn reset_replays_from_frame_zero() {
+    let s = scene("paper-moving", Integrator::Verlet);
+    let mut sim = Simulation::cpu(&s, Precision::F32);
+    let first = continue_run(&mut sim, 8);
+    sim.reset().expect("reset");
+    assert_eq!(sim.frame(), 0);
+    assert!(continue_run(&mut sim, 8) == first, "a reset run differs from the first");
+}
+
+#[test]
+fn a_state_of_another_scene_is_refused() {
+    let mut small = Scene::load("paper-static").expect("preset");
+    small.cloth.nx = 8;
+    let mut a = Simulation::cpu(&small, Precision::F64);
+    let saved = a.state().expect("state");
+    let mut b = Simulation::cpu(&Scene::load("paper-static").expect("preset"), Precision::F64);
+    let e = b.set_state(&saved).expect_err("sizes differ");
+    assert!(e.to_string().contains("points"), "{e}");
+}
