@@ -86,6 +86,11 @@ pub struct Band<T> {
 }
 
 impl<T: Real> Band<T> {
+    /// Every scratch array of the band.
+    pub fn scratch(&self) -> impl Iterator<Item = &Soa<T>> {
+        self.dhi.iter().chain(&self.force).chain([&self.accel, &self.prev_hi, &self.prev_lo])
+    }
+
     pub fn new(rows: Range<usize>, nx: usize, block_rows: usize, families: usize) -> Self {
         let halo_start = rows.start.saturating_sub(2);
         let block = block_rows * nx;

@@ -2,6 +2,10 @@
 //! positions and velocities, one cache-friendly sweep per force evaluation,
 //! split into row bands on rayon's threads for large cloths.
 //!
+//! Every step runs on the backend's own rayon pool, whose threads flush
+//! subnormals to zero (FTZ/DAZ; see `denormals` for why): serial and parallel
+//! runs stay bit for bit equal, and the caller's float environment is untouched.
+//!
 //! One step (docs/physics.md §2-5):
 //! 1. `difference_high_parts`: cache `hi_a - hi_b` of every spring (the high
 //!    parts are fixed within a step).
@@ -17,11 +21,14 @@
 
 mod chunks;
 mod contact;
+mod denormals;
 mod forces;
 mod integrate;
 mod soa;
 
 use std::any::Any;
+
+pub use denormals::flushes_subnormals;
 
 use chunks::Split;
 use contact::{collide_general, collide_sphere, PointsMut, StepCollider};
@@ -227,7 +234,7 @@ impl<T: Real> CpuBackend<T> {
     pub fn new(scene: &Scene, options: CpuOptions) -> Self {
         let fabric = Fabric::from_scene(scene);
         let (nx, ny, n) = (fabric.nx, fabric.ny, fabric.points());
-        let threads = rayon::current_num_threads();
+        let threads = denormals::pool().current_num_threads();
         let parallel = n >= options.parallel_points && threads > 1 && ny >= 2 * threads;
         let block_rows = BLOCK_POINTS.div_ceil(nx).max(2);
         let families: Vec<FamilyT<T>> = fabric.families.iter().map(|f| FamilyT::new(f, nx, ny)).collect();
@@ -358,6 +365,21 @@ impl<T: Real> CpuBackend<T> {
         }
     }
 
+    /// Subnormal values anywhere in the backend's arrays: state, stage
+    /// inputs, sums and every band's scratch (0 when subnormals are flushed).
+    pub fn subnormals(&self) -> usize {
+        let state = [&self.pos.hi, &self.pos.lo, &self.vel.hi, &self.vel.lo, &self.sum_x, &self.sum_v, &self.accel];
+        let stages = self.stage.iter().flat_map(|s| [&s.lo, &s.v]);
+        let bands = self.bands.iter().flat_map(|b| b.scratch());
+        state
+            .into_iter()
+            .chain(stages)
+            .chain(bands)
+            .flat_map(|s| s.c.iter().flatten())
+            .filter(|x| x.is_subnormal())
+            .count()
+    }
+
     /// Rest positions, zero velocity, no integrator memory.
     fn reset_state(&mut self) {
         self.pos = Compensated::from_f64(&self.fabric.rest_positions);
@@ -396,11 +418,14 @@ impl<T: Real> Backend for CpuBackend<T> {
     fn step_frame(&mut self, colliders: &[ColliderFrame]) -> Result<(), SolverError> {
         let substeps = self.scene.substeps();
         let dt = self.scene.solver.dt_s;
-        for s in 1..=substeps {
-            self.step_colliders.clear();
-            self.step_colliders.extend(colliders.iter().map(|c| StepCollider::new(c, s, substeps, dt)));
-            self.step();
-        }
+        // On the pool's threads, which flush subnormals (see `denormals`).
+        denormals::pool().install(|| {
+            for s in 1..=substeps {
+                self.step_colliders.clear();
+                self.step_colliders.extend(colliders.iter().map(|c| StepCollider::new(c, s, substeps, dt)));
+                self.step();
+            }
+        });
         Ok(())
     }
 
