@@ -87,3 +87,23 @@ fn a_state_of_another_scene_is_refused() {
     let e = b.set_state(&saved).expect_err("sizes differ");
     assert!(e.to_string().contains("points"), "{e}");
 }
+
+#[test]
+fn one_two_and_four_threads_give_the_same_bits() {
+    let mut s = scene("paper-moving", Integrator::Rk4);
+    s.cloth.nx = 64;
+    s.cloth.ny = 48;
+    for precision in [Precision::F32, Precision::F64] {
+        let states: Vec<tela::State> = [1, 2, 4]
+            .into_iter()
+            .map(|threads| {
+                let options = tela::CpuOptions { parallel_points: 1024, threads };
+                let mut sim = Simulation::new(&s, tela::cpu_backend_with(&s, precision, options));
+                assert_eq!(sim.info().threads, threads, "bands follow the thread count");
+                continue_run(&mut sim, 6);
+                sim.state().expect("state")
+            })
+            .collect();
+        assert!(states[0] == states[1] && states[1] == states[2], "{}: thread counts differ", precision.name());
+    }
+}

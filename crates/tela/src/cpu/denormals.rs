@@ -14,7 +14,8 @@
 //! x86-64: MXCSR's FTZ (bit 15) and DAZ (bit 6). aarch64: FPCR's FZ (bit 24).
 //! Elsewhere: nothing is changed.
 
-use std::sync::OnceLock;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Sets flush-to-zero and denormals-are-zero on the calling thread.
 pub fn flush_subnormals_on_this_thread() {
@@ -44,14 +45,23 @@ pub fn flushes_subnormals() -> bool {
     std::hint::black_box(tiny * 0.5) == 0.0
 }
 
-/// The pool every CPU backend steps in: one worker per core, each flushing subnormals.
-pub fn pool() -> &'static rayon::ThreadPool {
-    static POOL: OnceLock<rayon::ThreadPool> = OnceLock::new();
-    POOL.get_or_init(|| {
-        rayon::ThreadPoolBuilder::new()
-            .thread_name(|k| format!("tela-cpu-{k}"))
-            .start_handler(|_| flush_subnormals_on_this_thread())
-            .build()
-            .expect("the CPU backend's thread pool starts")
-    })
+/// The pool CPU backends with `threads` workers step in (0: one per core),
+/// each worker flushing subnormals. Pools are made once per size and shared.
+pub fn pool(threads: usize) -> Arc<rayon::ThreadPool> {
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let threads = if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
+    let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|p| p.into_inner());
+    pools
+        .entry(threads)
+        .or_insert_with(|| {
+            Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|k| format!("tela-cpu-{k}"))
+                    .start_handler(|_| flush_subnormals_on_this_thread())
+                    .build()
+                    .expect("the CPU backend's thread pool starts"),
+            )
+        })
+        .clone()
 }

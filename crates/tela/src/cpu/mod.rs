@@ -55,12 +55,16 @@ pub struct CpuOptions {
     /// Use rayon when the cloth has at least this many points (default:
     /// [`PARALLEL_POINTS`], or the `TELA_PARALLEL_POINTS` environment variable).
     pub parallel_points: usize,
+    /// Worker threads (default: 0, one per core, or the `TELA_THREADS`
+    /// environment variable). Any count gives the same results, bit for bit.
+    pub threads: usize,
 }
 
 impl Default for CpuOptions {
     fn default() -> Self {
         let env = std::env::var("TELA_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok());
-        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS) }
+        let threads = std::env::var("TELA_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
+        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads }
     }
 }
 
@@ -77,6 +81,7 @@ pub struct CpuBackend<T: Real> {
     nx: usize,
     parallel: bool,
     threads: usize,
+    pool: std::sync::Arc<rayon::ThreadPool>,
     block_rows: usize,
     families: Vec<FamilyT<T>>,
     bands: Vec<Band<T>>,
@@ -104,11 +109,16 @@ pub struct CpuBackend<T: Real> {
     scratch_vel: Vec<[f64; 3]>,
 }
 
-/// Builds the CPU backend for `precision`.
+/// Builds the CPU backend for `precision` with the default options.
 pub fn cpu_backend(scene: &Scene, precision: Precision) -> Box<dyn Backend> {
+    cpu_backend_with(scene, precision, CpuOptions::default())
+}
+
+/// Builds the CPU backend for `precision` with `options`.
+pub fn cpu_backend_with(scene: &Scene, precision: Precision, options: CpuOptions) -> Box<dyn Backend> {
     match precision {
-        Precision::F32 => Box::new(CpuBackend::<f32>::new(scene, CpuOptions::default())),
-        Precision::F64 => Box::new(CpuBackend::<f64>::new(scene, CpuOptions::default())),
+        Precision::F32 => Box::new(CpuBackend::<f32>::new(scene, options)),
+        Precision::F64 => Box::new(CpuBackend::<f64>::new(scene, options)),
     }
 }
 
@@ -234,7 +244,8 @@ impl<T: Real> CpuBackend<T> {
     pub fn new(scene: &Scene, options: CpuOptions) -> Self {
         let fabric = Fabric::from_scene(scene);
         let (nx, ny, n) = (fabric.nx, fabric.ny, fabric.points());
-        let threads = denormals::pool().current_num_threads();
+        let pool = denormals::pool(options.threads);
+        let threads = pool.current_num_threads();
         let parallel = n >= options.parallel_points && threads > 1 && ny >= 2 * threads;
         let block_rows = BLOCK_POINTS.div_ceil(nx).max(2);
         let families: Vec<FamilyT<T>> = fabric.families.iter().map(|f| FamilyT::new(f, nx, ny)).collect();
@@ -247,6 +258,7 @@ impl<T: Real> CpuBackend<T> {
             nx,
             parallel,
             threads: nbands,
+            pool,
             block_rows,
             families,
             bands,
@@ -419,7 +431,8 @@ impl<T: Real> Backend for CpuBackend<T> {
         let substeps = self.scene.substeps();
         let dt = self.scene.solver.dt_s;
         // On the pool's threads, which flush subnormals (see `denormals`).
-        denormals::pool().install(|| {
+        let pool = self.pool.clone();
+        pool.install(|| {
             for s in 1..=substeps {
                 self.step_colliders.clear();
                 self.step_colliders.extend(colliders.iter().map(|c| StepCollider::new(c, s, substeps, dt)));
