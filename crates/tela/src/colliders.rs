@@ -40,15 +40,25 @@ impl Pose {
     }
     /// Local to world.
     pub fn apply(&self, p: DVec3) -> DVec3 {
-        self.q() * p + self.t()
+        self.rotate(p) + self.t()
     }
     /// World to local.
     pub fn inverse_apply(&self, p: DVec3) -> DVec3 {
-        self.q().inverse() * (p - self.t())
+        let d = p - self.t();
+        // Most colliders never turn: skip the quaternion arithmetic (exact either way).
+        if self.is_unrotated() {
+            d
+        } else {
+            self.q().inverse() * d
+        }
     }
     /// Rotates a local direction into the world.
     pub fn rotate(&self, v: DVec3) -> DVec3 {
-        self.q() * v
+        if self.is_unrotated() {
+            v
+        } else {
+            self.q() * v
+        }
     }
     /// The pose a fraction `f` of the way to `end`: translation linear (each
     /// component `a + (b - a) f`), rotation by slerp.

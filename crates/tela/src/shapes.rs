@@ -38,6 +38,8 @@ pub enum Shape {
 
 /// Bisection steps for entry points: the bracket shrinks to 2^-60 of the step.
 const BISECT: usize = 60;
+/// How close outside the surface an entry point must be, in m.
+const ROOT_TOLERANCE_M: f64 = 1e-13;
 /// Golden-section steps for the minimum of a convex function on [0, 1].
 const GOLDEN: usize = 48;
 
@@ -172,7 +174,8 @@ impl Shape {
 fn outside_root(f: impl Fn(f64) -> f64, (mut lo, mut f_lo): (f64, f64), (mut hi, mut f_hi): (f64, f64)) -> f64 {
     let mut side = 0i8;
     for k in 0..BISECT {
-        if f_lo <= 0.0 || hi - lo <= f64::EPSILON * hi.abs().max(1e-300) {
+        // Within 0.1 pm of the surface (outside) is the root: far below the skin a response adds.
+        if f_lo <= ROOT_TOLERANCE_M || hi - lo <= f64::EPSILON * hi.abs().max(1e-300) {
             break;
         }
         let t = if k < BISECT / 2 { (lo * f_hi - hi * f_lo) / (f_hi - f_lo) } else { 0.5 * (lo + hi) };
@@ -489,7 +492,7 @@ mod tests {
                     Some(t) => {
                         let f = s.sdf(p0 + d * t) - offset;
                         assert!((0.0..=1.0).contains(&t));
-                        assert!((0.0..1e-9).contains(&f), "{s:?}: entry at sdf {f}");
+                        assert!((0.0..=ROOT_TOLERANCE_M).contains(&f), "{s:?}: entry at sdf {f}");
                         // No earlier crossing.
                         for k in 0..50 {
                             let tk = t * k as f64 / 50.0;
