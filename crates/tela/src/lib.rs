@@ -37,7 +37,9 @@ pub use colliders::{
     collider_offset, euler_xyz_deg, project, scene_colliders, Collider, ColliderAt, ColliderFrame, ColliderState,
     ContactModel, Pose,
 };
-pub use cpu::{cpu_backend, cpu_backend_with, cpu_name, flushes_subnormals, CpuBackend, CpuOptions, PARALLEL_POINTS};
+pub use cpu::{
+    cpu_backend, cpu_backend_with, cpu_name, flushes_subnormals, CpuBackend, CpuOptions, SimdLevel, PARALLEL_POINTS,
+};
 pub use error::{SceneError, SolverError};
 pub use export::{vertex_normals, write_obj};
 pub use fabric::{Fabric, Family, SpringKind};

@@ -97,7 +97,7 @@ fn one_two_and_four_threads_give_the_same_bits() {
         let states: Vec<tela::State> = [1, 2, 4]
             .into_iter()
             .map(|threads| {
-                let options = tela::CpuOptions { parallel_points: 1024, threads };
+                let options = tela::CpuOptions { parallel_points: 1024, threads, ..tela::CpuOptions::default() };
                 let mut sim = Simulation::new(&s, tela::cpu_backend_with(&s, precision, options));
                 assert_eq!(sim.info().threads, threads, "bands follow the thread count");
                 continue_run(&mut sim, 6);

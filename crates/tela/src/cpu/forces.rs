@@ -126,6 +126,7 @@ impl<T: Real> Band<T> {
     }
 
     /// Step 1 for first-point rows `r0..r1` into force-buffer rows from `buf_row`.
+    #[inline(always)]
     pub fn spring_forces(
         &mut self,
         nx: usize,
@@ -171,6 +172,7 @@ impl<T: Real> Band<T> {
     }
 
     /// Step 2 for the block of `len` points starting at point `p0` into `accel`.
+    #[inline(always)]
     pub fn gather(&mut self, families: &[FamilyT<T>], body: Body<'_, T>, nx: usize, p0: usize, len: usize) {
         let (im, fr) = (&body.inv_mass[p0..p0 + len], &body.free[p0..p0 + len]);
         let own0 = 2 * nx;
@@ -196,7 +198,7 @@ impl<T: Real> Band<T> {
 
 /// Forces of `n` springs with first points `a0..a0 + n`.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline(always)]
 fn spring_run<T: Real>(
     fam: &FamilyT<T>,
     s: &StageInput<'_, T>,

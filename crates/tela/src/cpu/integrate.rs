@@ -33,6 +33,7 @@ impl<T: Real> Update<T> {
     }
 
     /// Runs on a block; `kv` is the current stage velocity of the block.
+    #[inline(always)]
     pub fn apply(&self, v: &mut StateView<'_, T>, a: [&[T]; 3], kv: [&[T]; 3]) {
         let n = a[0].len();
         for d in 0..3 {
@@ -93,6 +94,7 @@ impl<T: Real> Update<T> {
 }
 
 /// After a step's last update (and collision): the next step starts from the state.
+#[inline(always)]
 pub fn load_state_as_next<T: Real>(v: &mut StateView<'_, T>) {
     for d in 0..3 {
         v.next_lo[d].copy_from_slice(v.pos_lo[d]);

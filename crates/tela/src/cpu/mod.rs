@@ -24,11 +24,13 @@ mod contact;
 mod denormals;
 mod forces;
 mod integrate;
+mod simd;
 mod soa;
 
 use std::any::Any;
 
 pub use denormals::flushes_subnormals;
+pub use simd::SimdLevel;
 
 use chunks::Split;
 use contact::{collide_general, collide_sphere, PointsMut, StepCollider};
@@ -58,13 +60,27 @@ pub struct CpuOptions {
     /// Worker threads (default: 0, one per core, or the `TELA_THREADS`
     /// environment variable). Any count gives the same results, bit for bit.
     pub threads: usize,
+    /// SIMD level of the sweeps (default: the widest this CPU runs, or the
+    /// `TELA_SIMD` environment variable: sse2, avx2, avx512, neon).
+    pub simd: SimdLevel,
 }
 
 impl Default for CpuOptions {
     fn default() -> Self {
         let env = std::env::var("TELA_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok());
         let threads = std::env::var("TELA_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
-        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads }
+        let simd = match std::env::var("TELA_SIMD")
+            .ok()
+            .map(|s| s.parse::<SimdLevel>().and_then(|l| SimdLevel::choose(Some(l))))
+        {
+            Some(Ok(l)) => l,
+            Some(Err(e)) => {
+                eprintln!("warning: TELA_SIMD: {e}; using {}", SimdLevel::best());
+                SimdLevel::best()
+            }
+            None => SimdLevel::best(),
+        };
+        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd }
     }
 }
 
@@ -82,6 +98,7 @@ pub struct CpuBackend<T: Real> {
     parallel: bool,
     threads: usize,
     pool: std::sync::Arc<rayon::ThreadPool>,
+    simd: SimdLevel,
     block_rows: usize,
     families: Vec<FamilyT<T>>,
     bands: Vec<Band<T>>,
@@ -157,12 +174,13 @@ struct SweepCtx<'a, T> {
     /// Step-start positions of all points when the sweep's own block copy
     /// would be too late (Verlet).
     prev: Option<[[&'a [T]; 3]; 2]>,
+    simd: SimdLevel,
 }
 
 /// Splits the state at band boundaries and sweeps the bands in parallel.
 fn sweep_bands<T: Real>(ctx: &SweepCtx<'_, T>, bands: &mut [Band<T>], state: StateView<'_, T>, parallel: bool) {
     if bands.len() == 1 {
-        return sweep_band(ctx, &mut bands[0], state);
+        return sweep_band(ctx.simd, ctx, &mut bands[0], state);
     }
     let mid = bands.len() / 2;
     let at = bands[mid].rows.start * ctx.nx - state.start;
@@ -176,8 +194,14 @@ fn sweep_bands<T: Real>(ctx: &SweepCtx<'_, T>, bands: &mut [Band<T>], state: Sta
     }
 }
 
+simd::dispatch! {
+    /// One band at the backend's SIMD level.
+    fn sweep_band<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, state: StateView<'_, T>) => sweep_band_body
+}
+
 /// One band, block by block: forces, gather, update, collision.
-fn sweep_band<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: StateView<'_, T>) {
+#[inline(always)]
+fn sweep_band_body<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: StateView<'_, T>) {
     let (nx, fams) = (ctx.nx, ctx.families);
     let rows = band.rows.clone();
     // The two rows above the band: computed here (a halo), or zero above the grid.
@@ -259,6 +283,7 @@ impl<T: Real> CpuBackend<T> {
             parallel,
             threads: nbands,
             pool,
+            simd: options.simd,
             block_rows,
             families,
             bands,
@@ -316,6 +341,7 @@ impl<T: Real> CpuBackend<T> {
             update,
             colliders: if collide { &self.step_colliders } else { &[] },
             prev: matches!(update, Update::VerletKick { .. }).then_some(verlet_prev),
+            simd: self.simd,
         };
         let state = state_view(&mut self.pos, &mut self.vel, &mut self.sum_x, &mut self.sum_v, next, &mut self.accel);
         sweep_bands(&ctx, &mut self.bands, state, self.parallel);
@@ -423,7 +449,7 @@ impl<T: Real> Backend for CpuBackend<T> {
             backend: "cpu".into(),
             precision: if T::NAME == "f64" { Precision::F64 } else { Precision::F32 },
             threads: self.threads,
-            device: cpu_name(),
+            device: format!("{} [simd {}]", cpu_name(), self.simd),
         }
     }
 
