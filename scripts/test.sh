@@ -8,4 +8,6 @@ source scripts/setup.sh
 
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --release -- -D warnings
+# Every public item documented (#![warn(missing_docs)] in each library), no broken doc links.
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --lib
 cargo test --workspace --release

@@ -13,8 +13,8 @@ use std::time::Instant;
 use tela::estimate_stability as estimate;
 use tela::{Fabric, Scene, Simulation};
 
-use crate::backend::make_solver;
 use crate::cli::BenchArgs;
+use crate::run::solver;
 use crate::{io_failure, Failure};
 
 #[derive(Serialize)]
@@ -83,7 +83,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         "{:>14} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}",
         "scene", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s"
     );
-    let make = |s: &Scene| make_solver(s, args.backend, args.precision);
+    let make = |s: &Scene| solver(s, args.backend.into(), args.precision, args.threads);
     let mut add = |label: String, r: BenchResult| {
         println!(
             "{:>14} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",

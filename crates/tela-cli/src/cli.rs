@@ -88,31 +88,52 @@ pub struct InfoArgs {
     pub scene: SceneArgs,
 }
 
+/// `tela run SCENE --out DIR`, or `tela run --resume DIR`: the scene and its
+/// overrides are the checkpoint's then, and only --frames, --checkpoint-every,
+/// --threads, --backend and --precision may be given.
 #[derive(Args)]
+#[command(mut_arg("scene", |a| a.required(false).required_unless_present("resume").default_value("").hide_default_value(true)))]
+#[command(mut_arg("method", |a| a.conflicts_with("resume")))]
+#[command(mut_arg("integrator", |a| a.conflicts_with("resume")))]
+#[command(mut_arg("dt", |a| a.conflicts_with("resume")))]
+#[command(mut_arg("substeps", |a| a.conflicts_with("resume")))]
+#[command(mut_arg("no_offset", |a| a.conflicts_with("resume")))]
 pub struct RunArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Frames to simulate (default: the scene's `solver.frames`).
+    /// Frames to simulate (default: the scene's `solver.frames`); with --resume, the run's
+    /// total length (default: the length it was started with).
     #[arg(long)]
     pub frames: Option<u64>,
-    /// Float type of the solver state.
-    #[arg(long, default_value = "f32", value_name = "f32|f64")]
-    pub precision: Precision,
-    /// Solver: the CPU reference or the GPU compute shaders.
-    #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: Backend,
-    /// Output directory for metrics.csv, final.obj and run.json.
-    #[arg(long)]
-    pub out: PathBuf,
+    /// Float type of the solver state (default: f32; with --resume, the checkpoint's).
+    #[arg(long, value_name = "f32|f64")]
+    pub precision: Option<Precision>,
+    /// Solver: the CPU reference or the GPU compute shaders (default: cpu; with --resume, the checkpoint's).
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
+    /// Output directory for metrics.csv, final.obj, run.json and checkpoint.tela.
+    #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
     /// Also write one OBJ per exported frame into this directory.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
     pub export_obj: Option<PathBuf>,
     /// With --export-obj: write every k-th frame.
-    #[arg(long, default_value_t = 1, value_name = "K")]
+    #[arg(long, default_value_t = 1, value_name = "K", conflicts_with = "resume")]
     pub every: u64,
     /// Run even if dt exceeds the stable estimate.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     pub force: bool,
+    /// Write checkpoint.tela into --out every K frames and at the end (atomically: a kill leaves
+    /// the previous one whole). An interrupted run (SIGINT, SIGTERM) writes one in any case.
+    #[arg(long, value_name = "K")]
+    pub checkpoint_every: Option<u64>,
+    /// Continue the run whose checkpoint.tela is in DIR, appending to its metrics.csv; on the same
+    /// backend and precision the outputs are those of one uninterrupted run, bit for bit.
+    #[arg(long, value_name = "DIR", conflicts_with = "scene")]
+    pub resume: Option<PathBuf>,
+    /// CPU worker threads (default: one per core, or TELA_THREADS); any count gives the same bits.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Args)]
@@ -137,6 +158,9 @@ pub struct BenchArgs {
     /// Solver: the CPU reference or the GPU compute shaders.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,
+    /// CPU worker threads (default: one per core, or TELA_THREADS); any count gives the same bits.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
     /// Timed runs per size (the median is reported).
     #[arg(long, default_value_t = 7)]
     pub runs: usize,

@@ -4,6 +4,7 @@ mod backend;
 mod bench;
 mod cli;
 mod info;
+mod interrupt;
 mod paper;
 mod render;
 mod run;

@@ -4,14 +4,14 @@
 use image::RgbaImage;
 use std::path::Path;
 
-use tela::{Response, Scene, Simulation};
-use tela_gpu::{GpuBackend, GpuOptions};
+use tela::{BackendKind, Response, Scene};
+use tela_gpu::GpuBackend;
 use tela_render::{
-    compose_side_by_side, save_png, scene_bounds, Camera, ClothMesh, ClothSource, ComposeStyle, PositionLayout,
-    RenderOptions, Renderer, SphereShape, View,
+    compose_side_by_side, save_png, scene_bounds, Camera, ClothMesh, ClothSource, ColliderShape, ComposeStyle,
+    GpuContext, PositionLayout, RenderOptions, Renderer, View,
 };
 
-use crate::backend::{make_solver, Backend};
+use crate::backend::make_solver_on;
 use crate::cli::RenderArgs;
 use crate::run::check_stable;
 use crate::Failure;
@@ -37,22 +37,21 @@ type Picture = (u64, usize, RgbaImage);
 /// Pictures of one run of `scene`, simulated once in frame order.
 fn pictures(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> Result<Vec<Picture>, Failure> {
     let views = &args.view;
-    match args.backend {
-        Backend::Cpu => {
-            let mut solver = make_solver(scene, Backend::Cpu, args.precision)?;
+    match BackendKind::from(args.backend) {
+        BackendKind::Cpu => {
+            // Checked: render_frames steps in a loop of its own; a signal stops it at a frame's end.
+            let cpu = Box::new(crate::interrupt::Checked(tela::cpu_backend(scene, args.precision)));
+            let mut solver = tela::Simulation::new(scene, cpu);
             let shots = renderer.render_frames(&mut solver, &args.frames, views).map_err(render_failure)?;
             let per_frame = views.len();
             Ok(shots.into_iter().enumerate().map(|(k, s)| (s.frame, k % per_frame, s.image)).collect())
         }
-        Backend::Gpu => {
+        BackendKind::Gpu => {
             // The solver shares the renderer's device: pictures read its position buffer in place.
-            let g = renderer.gpu();
-            let ctx = tela_gpu::GpuContext::from_parts(g.device.clone(), g.queue.clone(), g.adapter.get_info());
-            let gpu =
-                GpuBackend::with_context(scene, ctx, GpuOptions::default()).map_err(|e| Failure::Run(e.to_string()))?;
-            let mut solver = Simulation::new(scene, Box::new(gpu));
+            let mut solver = make_solver_on(scene, BackendKind::Gpu, args.precision, Some(renderer.gpu()))?;
             let mesh = ClothMesh::from_fabric(solver.fabric());
             let bounds = scene_bounds(solver.fabric(), solver.colliders());
+            renderer.set_stage(Some(bounds));
             let cams: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, renderer.aspect())).collect();
             let mut frames = args.frames.clone();
             frames.sort_unstable();
@@ -61,14 +60,17 @@ fn pictures(renderer: &mut Renderer, scene: &Scene, args: &RenderArgs) -> Result
             for f in frames {
                 while solver.frame() < f {
                     solver.step_frame()?;
+                    if crate::interrupt::requested() {
+                        return Err(crate::interrupt::stop().into());
+                    }
                 }
-                let sphere = SphereShape::first_of(solver.colliders());
+                let colliders = ColliderShape::all(solver.colliders());
                 let Some(gpu) = solver.backend().as_any().downcast_ref::<GpuBackend>() else {
                     return Err(Failure::Run("the GPU simulation has no GPU backend".into()));
                 };
                 for (vi, cam) in cams.iter().enumerate() {
                     let source = ClothSource::Buffer { buffer: gpu.position_buffers().0, layout: PositionLayout::VEC4 };
-                    let img = renderer.render_source(&mesh, source, sphere, cam).map_err(render_failure)?;
+                    let img = renderer.render_source(&mesh, source, &colliders, cam).map_err(render_failure)?;
                     out.push((f, vi, img));
                 }
             }
@@ -91,7 +93,19 @@ fn save(img: &RgbaImage, path: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Exits with the interrupt's code if a signal is why `e` happened.
+fn unless_interrupted(e: Failure) -> Failure {
+    if crate::interrupt::requested() {
+        crate::interrupt::exit(
+            "render: interrupted at the end of a frame, before any picture of this run was written\n  resume: \
+             render keeps no checkpoint; run the command again",
+        );
+    }
+    e
+}
+
 pub fn render(args: RenderArgs) -> Result<(), Failure> {
+    crate::interrupt::install();
     let scene = args.scene.load()?;
     check_stable(&scene, &args.scene.scene)?;
     if args.frames.is_empty() || args.view.is_empty() {
@@ -99,11 +113,11 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
     }
     let (w, h) = args.size;
     std::fs::create_dir_all(&args.out).map_err(|e| crate::io_failure(&args.out, e))?;
-    let gpu = tela_render::GpuContext::new().map_err(render_failure)?;
+    let gpu = GpuContext::request().map_err(|e| render_failure(tela_render::RenderError::from_gpu(e)))?;
     let mut renderer = Renderer::headless_with(gpu, w, h, RenderOptions::default()).map_err(render_failure)?;
     let many_views = args.view.len() > 1;
     let Some(methods) = &args.compare else {
-        for (frame, vi, img) in pictures(&mut renderer, &scene, &args)? {
+        for (frame, vi, img) in pictures(&mut renderer, &scene, &args).map_err(unless_interrupted)? {
             save(&img, &args.out.join(file_name("frame", frame, &args.view[vi], many_views)))?;
         }
         return Ok(());
@@ -112,7 +126,7 @@ pub fn render(args: RenderArgs) -> Result<(), Failure> {
     for &method in methods {
         let mut s = scene.clone();
         s.set_response_all(method);
-        columns.push((method, pictures(&mut renderer, &s, &args)?));
+        columns.push((method, pictures(&mut renderer, &s, &args).map_err(unless_interrupted)?));
     }
     let count = columns[0].1.len();
     for k in 0..count {

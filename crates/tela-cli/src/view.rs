@@ -1,9 +1,10 @@
-//! `tela view`: the live viewer, on either solver.
+//! `tela view`: the live viewer, on either solver (a GPU solver runs on the
+//! viewer's device and is drawn from its own buffers).
 
-use tela::Precision;
-use tela_render::view::{self, ViewOptions};
+use tela::{BackendKind, Precision};
+use tela_render::ViewOptions;
 
-use crate::backend::{make_solver, Backend};
+use crate::backend::make_solver_on;
 use crate::cli::ViewArgs;
 use crate::render::parse_size;
 use crate::Failure;
@@ -13,21 +14,16 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
     crate::run::check_stable(&scene, &args.scene.scene)?;
     let precision = args.precision;
     let factory_scene = scene.clone();
-    let factory: tela_render::SolverFactory = Box::new(move |b| {
-        let (backend, precision) = match b {
-            tela_render::Backend::Cpu => (Backend::Cpu, precision),
-            tela_render::Backend::Gpu => (Backend::Gpu, Precision::F32),
-        };
-        make_solver(&factory_scene, backend, precision).map_err(|e| match e {
+    let factory: tela_render::SolverFactory = Box::new(move |kind, device| {
+        // `b` switches to the GPU from an f64 CPU run: the GPU runs f32.
+        let precision = if kind == BackendKind::Gpu { Precision::F32 } else { precision };
+        make_solver_on(&factory_scene, kind, precision, Some(device)).map_err(|e| match e {
             Failure::Input(m) | Failure::Run(m) => m,
         })
     });
     let mut opts = ViewOptions::new(factory);
     opts.title = format!("tela: {}", scene.name);
-    opts.backend = match args.backend {
-        Backend::Cpu => tela_render::Backend::Cpu,
-        Backend::Gpu => tela_render::Backend::Gpu,
-    };
+    opts.backend = args.backend.into();
     opts.size = parse_size(&args.size).map_err(Failure::Input)?;
     opts.view = args.view;
     opts.vsync = !args.no_vsync;
@@ -37,11 +33,13 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
     if args.screenshot.is_some() && args.frames.is_none() {
         return Err(Failure::Input("--screenshot needs --frames N (run N frames, save, exit)".into()));
     }
-    let r = view::run(opts).map_err(|e| Failure::Run(e.to_string()))?;
+    let r = tela_render::run_viewer(opts).map_err(|e| Failure::Run(e.to_string()))?;
     eprintln!(
-        "{}: {} pictures and {} simulation frames in {:.2} s: {:.1} fps drawn, {:.1} simulation frames/s ({:.0} steps/s)",
+        "{}: {} pictures ({} from the GPU solver's buffer) and {} simulation frames in {:.2} s: {:.1} fps drawn, \
+         {:.1} simulation frames/s ({:.0} steps/s)",
         r.adapter,
         r.frames_drawn,
+        r.pictures_from_gpu_buffer,
         r.sim_frames,
         r.wall_s,
         r.draw_fps,

@@ -1,6 +1,7 @@
 //! `tela view --frames 60 --screenshot` in a real window on a virtual X server,
-//! on both solvers. Needs Xvfb (`apt-get install xvfb`) and a Vulkan device
-//! (lavapipe: `apt-get install mesa-vulkan-drivers`); without them it fails.
+//! on both solvers: the GPU solver runs on the viewer's device and is drawn
+//! from its position buffer. Needs Xvfb (`apt-get install xvfb`) and a Vulkan
+//! device (lavapipe: `apt-get install mesa-vulkan-drivers`); without them it fails.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -47,6 +48,16 @@ fn viewer_screenshot_shows_the_cloth_on_both_backends() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{backend}: {err}");
         assert!(err.contains("60 simulation frames"), "{backend}: {err}");
+        // "N pictures (M from the GPU solver's buffer)": all of them on the GPU, none on the CPU.
+        let counts = err.split_once(" pictures (").and_then(|(a, b)| {
+            let drawn: u64 = a.rsplit(' ').next()?.parse().ok()?;
+            let from_buffer: u64 = b.split(' ').next()?.parse().ok()?;
+            Some((drawn, from_buffer))
+        });
+        let (drawn, from_buffer) = counts.unwrap_or_else(|| panic!("{backend}: no picture counts in {err}"));
+        assert!(drawn >= 60, "{backend}: {drawn} pictures");
+        let expected = if backend == "gpu" { drawn } else { 0 };
+        assert_eq!(from_buffer, expected, "{backend}: pictures drawn from the GPU solver's buffer");
         let img = image::open(&shot).unwrap().to_rgba8();
         assert_eq!(img.dimensions(), (320, 240));
         // The cloth's front is orange (red well above blue) on a grey ground.

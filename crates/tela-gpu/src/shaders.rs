@@ -5,21 +5,21 @@
 
 /// Layouts, bindings, two-sum, `acceleration_at` (the spring forces).
 pub const CLOTH: &str = include_str!("shaders/cloth.wgsl");
-/// `collide_sphere`: detection and both responses.
-pub const COLLIDE_SPHERE: &str = include_str!("shaders/collide_sphere.wgsl");
+/// `collide`: every collider's poses, shapes and responses (docs/physics.md §4-5).
+pub const COLLIDE: &str = include_str!("shaders/collide.wgsl");
 /// One point's share of RK4, symplectic Euler and Verlet.
 pub const INTEGRATORS: &str = include_str!("shaders/integrators.wgsl");
 /// Entry points of the per-stage path (one invocation per point).
 pub const PER_STAGE: &str = include_str!("shaders/per_stage.wgsl");
 /// Entry point of the fused small-cloth path (one workgroup).
 pub const FUSED_SMALL_CLOTH: &str = include_str!("shaders/fused_small_cloth.wgsl");
-/// Entry point of the metrics reduction.
+/// Entry point of the metrics reduction (docs/physics.md §6).
 pub const METRICS: &str = include_str!("shaders/metrics.wgsl");
 
 /// Every `.wgsl` file, by name.
-pub const FILES: &[(&str, &str)] = &[
+pub const SHADER_FILES: &[(&str, &str)] = &[
     ("cloth.wgsl", CLOTH),
-    ("collide_sphere.wgsl", COLLIDE_SPHERE),
+    ("collide.wgsl", COLLIDE),
     ("integrators.wgsl", INTEGRATORS),
     ("per_stage.wgsl", PER_STAGE),
     ("fused_small_cloth.wgsl", FUSED_SMALL_CLOTH),
@@ -27,18 +27,18 @@ pub const FILES: &[(&str, &str)] = &[
 ];
 
 /// The modules the solver compiles, as lists of files.
-pub const MODULES: &[(&str, &[&str])] = &[
-    ("per_stage", &["cloth.wgsl", "collide_sphere.wgsl", "integrators.wgsl", "per_stage.wgsl"]),
-    ("fused_small_cloth", &["cloth.wgsl", "collide_sphere.wgsl", "integrators.wgsl", "fused_small_cloth.wgsl"]),
-    ("metrics", &["cloth.wgsl", "collide_sphere.wgsl", "metrics.wgsl"]),
+pub const SHADER_MODULES: &[(&str, &[&str])] = &[
+    ("per_stage", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "per_stage.wgsl"]),
+    ("fused_small_cloth", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "fused_small_cloth.wgsl"]),
+    ("metrics", &["cloth.wgsl", "collide.wgsl", "metrics.wgsl"]),
 ];
 
-/// The source of module `name` (one of [`MODULES`]).
-pub fn module_source(name: &str) -> Option<String> {
-    let (_, files) = MODULES.iter().find(|(n, _)| *n == name)?;
+/// The source of module `name` (one of [`SHADER_MODULES`]).
+pub fn shader_source(name: &str) -> Option<String> {
+    let (_, files) = SHADER_MODULES.iter().find(|(n, _)| *n == name)?;
     let mut out = String::new();
     for f in *files {
-        let (_, text) = FILES.iter().find(|(n, _)| n == f)?;
+        let (_, text) = SHADER_FILES.iter().find(|(n, _)| n == f)?;
         out.push_str(text);
         out.push('\n');
     }

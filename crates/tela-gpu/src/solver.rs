@@ -3,26 +3,31 @@
 //! Set-up (once, in [`GpuBackend::with_context`]): buffers, the bind group
 //! layout, one bind group, and the pipelines of the scene's integrator. A frame
 //! (in `step_frame`):
-//! 1. Writes the frame's [`Params`] (the sphere's start and end centres; each
-//!    substep's centre is interpolated in the shader).
+//! 1. Writes one [`ColliderRecord`] per collider (its poses at the frame's
+//!    start and end; each substep's poses are interpolated in the shader) and
+//!    their count in [`Params`].
 //! 2. Encodes every substep into one compute pass and submits it once:
 //!    per-stage, `substeps x (4 rk4_stage + rk4_finish)` dispatches for RK4;
 //!    fused, one `fused_small_cloth` dispatch per chunk of substeps.
-//! 3. Reads nothing back. `metrics` runs the reduction and reads one record per
-//!    workgroup; `positions` / `velocities` copy the state out on demand.
+//! 3. Reads nothing back. `metrics` writes the colliders where they stand,
+//!    runs the reduction (one layer of workgroups for the cloth's figures,
+//!    one per collider) and reads one record per workgroup; `positions` /
+//!    `velocities` copy the state out on demand.
 
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 
 use tela::{
     Backend, BackendInfo, ColliderAt, ColliderFrame, ContactFigures, Fabric, FrameMetrics, Integrator, PointState,
-    Precision, Response, Scene, Shape, SolverError,
+    Precision, Scene, SolverError,
 };
 
 use crate::context::{GpuContext, LimitsUsed};
 use crate::error::GpuError;
-use crate::layout::{split3, FamilyGpu, MetricsPartial, Params, Step, MAX_FAMILIES, POINT_BYTES, WORK_REGIONS};
-use crate::shaders::module_source;
+use crate::layout::{
+    split3, ColliderRecord, FamilyGpu, MetricsPartial, Params, Step, MAX_FAMILIES, POINT_BYTES, WORK_REGIONS,
+};
+use crate::shaders::shader_source;
 
 /// Cloths up to this many points take the fused path when [`KernelPath::Auto`]
 /// chooses (16 points per invocation of the single workgroup).
@@ -90,8 +95,11 @@ struct Buffers {
     pos_lo: wgpu::Buffer,
     vel: wgpu::Buffer,
     work: wgpu::Buffer,
+    /// `(1 + collider_capacity)` layers of one [`MetricsPartial`] per workgroup.
     partials: wgpu::Buffer,
     readback: wgpu::Buffer,
+    /// `collider_capacity` [`ColliderRecord`]s (at least one: a binding cannot be empty).
+    colliders: wgpu::Buffer,
 }
 
 /// The cloth on the GPU. See the module docs for what a frame does.
@@ -108,7 +116,10 @@ pub struct GpuBackend {
     ctx: GpuContext,
     limits: LimitsUsed,
     buffers: Buffers,
+    layout: wgpu::BindGroupLayout,
     bind_group: wgpu::BindGroup,
+    /// Records the collider buffer (and the partials) hold.
+    collider_capacity: usize,
     pipelines: Pipelines,
     path: KernelPath,
     fused_chunk: u32,
@@ -149,25 +160,67 @@ fn uniform_entry(binding: u32, dynamic: bool, size: u64) -> wgpu::BindGroupLayou
     }
 }
 
-/// Whether the kernels handle the scene's colliders: today one sphere with
-/// the paper's two methods.
-fn check_colliders(scene: &Scene) -> Result<(), GpuError> {
-    let all = scene.resolved_colliders();
-    if all.len() > 1 {
-        return Err(GpuError::Unsupported {
-            what: format!("{} colliders", all.len()),
-            fix: "use --backend cpu, or one sphere collider".into(),
-        });
+fn storage_read_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
     }
-    if let Some((name, c)) = all.first() {
-        if c.shape != tela::ShapeKind::Sphere || c.response == Response::Project {
-            return Err(GpuError::Unsupported {
-                what: format!("collider `{name}`: a {} with response {}", c.shape.name(), c.response.name()),
-                fix: "use --backend cpu, or a sphere with response reflect or ray-sphere".into(),
-            });
-        }
-    }
-    Ok(())
+}
+
+fn make_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, b: &Buffers) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("tela cloth"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: b.params.as_entire_binding() },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &b.steps,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<Step>() as u64),
+                }),
+            },
+            wgpu::BindGroupEntry { binding: 2, resource: b.pos_hi.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 3, resource: b.pos_lo.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 4, resource: b.vel.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 5, resource: b.work.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 6, resource: b.partials.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 7, resource: b.colliders.as_entire_binding() },
+        ],
+    })
+}
+
+fn buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+}
+
+/// The buffers whose size grows with the colliders: (collider records,
+/// metrics partials, readback).
+fn collider_buffers(
+    device: &wgpu::Device,
+    capacity: usize,
+    workgroups: u64,
+    point_bytes: u64,
+) -> (wgpu::Buffer, wgpu::Buffer, wgpu::Buffer) {
+    let records = (capacity.max(1) * std::mem::size_of::<ColliderRecord>()) as u64;
+    let partial_bytes = (1 + capacity as u64) * workgroups * std::mem::size_of::<MetricsPartial>() as u64;
+    (
+        buffer(device, "colliders", records, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST),
+        buffer(device, "metrics partials", partial_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC),
+        buffer(
+            device,
+            "readback",
+            (2 * point_bytes).max(partial_bytes),
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        ),
+    )
 }
 
 impl GpuBackend {
@@ -178,7 +231,6 @@ impl GpuBackend {
 
     /// Builds the backend on `ctx`'s device (injected, as in wgpu's examples).
     pub fn with_context(scene: &Scene, ctx: GpuContext, options: GpuOptions) -> Result<GpuBackend, GpuError> {
-        check_colliders(scene)?;
         let fabric = Fabric::from_scene(scene);
         let n = fabric.points();
         let (nx, ny) = (fabric.nx as u32, fabric.ny as u32);
@@ -240,12 +292,11 @@ impl GpuBackend {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let usage_state = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
-        };
+        let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| buffer(device, label, size, usage);
         let point_bytes = n as u64 * POINT_BYTES;
-        let partial_count = (groups.0 * groups.1) as u64;
-        let partial_bytes = partial_count * std::mem::size_of::<MetricsPartial>() as u64;
+        let collider_capacity = scene.resolved_colliders().len();
+        let (colliders, partials, readback) =
+            collider_buffers(device, collider_capacity, (groups.0 * groups.1) as u64, point_bytes);
         let buffers = Buffers {
             params: buffer(
                 "params",
@@ -261,16 +312,9 @@ impl GpuBackend {
             pos_lo: buffer("pos_lo", point_bytes, usage_state | wgpu::BufferUsages::VERTEX),
             vel: buffer("vel", 2 * point_bytes, usage_state),
             work: buffer("work", work_bytes, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST),
-            partials: buffer(
-                "metrics partials",
-                partial_bytes,
-                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            ),
-            readback: buffer(
-                "readback",
-                (2 * point_bytes).max(partial_bytes),
-                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            ),
+            partials,
+            readback,
+            colliders,
         };
         let mut steps_data = vec![0u8; (substeps as u64 * step_stride) as usize];
         for s in 1..=substeps {
@@ -290,35 +334,17 @@ impl GpuBackend {
                 storage_entry(4),
                 storage_entry(5),
                 storage_entry(6),
+                storage_read_entry(7),
             ],
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tela cloth"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: buffers.params.as_entire_binding() },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &buffers.steps,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(std::mem::size_of::<Step>() as u64),
-                    }),
-                },
-                wgpu::BindGroupEntry { binding: 2, resource: buffers.pos_hi.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: buffers.pos_lo.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: buffers.vel.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 5, resource: buffers.work.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 6, resource: buffers.partials.as_entire_binding() },
-            ],
-        });
+        let bind_group = make_bind_group(device, &layout, &buffers);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("tela cloth"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
         let module = |name: &str| -> Result<wgpu::ShaderModule, GpuError> {
-            let source = module_source(name).ok_or_else(|| GpuError::Setup {
+            let source = shader_source(name).ok_or_else(|| GpuError::Setup {
                 what: format!("shader module {name}"),
                 message: "unknown module".into(),
             })?;
@@ -343,11 +369,11 @@ impl GpuBackend {
             })
         };
         let integrator = scene.solver.integrator;
-        let fused_code = match integrator {
-            Integrator::Rk4 => 0.0,
-            Integrator::SymplecticEuler => 1.0,
-            Integrator::Verlet => 2.0,
-        };
+        let fused_code = f64::from(match integrator {
+            Integrator::Rk4 => crate::layout::INTEGRATOR_RK4,
+            Integrator::SymplecticEuler => crate::layout::INTEGRATOR_SYMPLECTIC_EULER,
+            Integrator::Verlet => crate::layout::INTEGRATOR_VERLET,
+        });
         let per_stage_needed = path == KernelPath::PerStage;
         let pipelines = Pipelines {
             rk4_stage: if per_stage_needed && integrator == Integrator::Rk4 {
@@ -415,7 +441,9 @@ impl GpuBackend {
             scene: scene.clone(),
             limits,
             buffers,
+            layout,
             bind_group,
+            collider_capacity,
             pipelines,
             path,
             fused_chunk,
@@ -452,14 +480,17 @@ impl GpuBackend {
         (&self.buffers.pos_hi, &self.buffers.pos_lo)
     }
 
+    /// The device the cloth lives on.
     pub fn device(&self) -> &wgpu::Device {
         &self.ctx.device
     }
 
+    /// The device's queue.
     pub fn queue(&self) -> &wgpu::Queue {
         &self.ctx.queue
     }
 
+    /// The context the backend was built on.
     pub fn context(&self) -> &GpuContext {
         &self.ctx
     }
@@ -483,24 +514,22 @@ impl GpuBackend {
         }
     }
 
-    /// Writes the frame's [`Params`]: the sphere (if any) moving from `start`
-    /// to `end`, seen by metrics at `end`.
-    fn write_params(&mut self, sphere: Option<(&Shape, &tela::ContactModel, [f64; 3], [f64; 3])>) {
-        let p = &mut self.params;
-        if let Some((&Shape::Sphere { radius }, contact, start, end)) = sphere {
-            p.response = match contact.response {
-                Response::Reflect => RESPONSE_REFLECT,
-                _ => RESPONSE_RAY_SPHERE,
-            };
-            p.has_sphere = 1;
-            (p.sphere_start_hi, p.sphere_start_lo) = split3(start);
-            p.sphere_delta = std::array::from_fn(|k| (end[k] - start[k]) as f32);
-            p.collision_radius = (radius + contact.offset) as f32;
-            p.radius = radius as f32;
-            (p.metrics_center_hi, p.metrics_center_lo) = split3(end);
-        } else {
-            p.has_sphere = 0;
+    /// Writes `records` to the collider buffer (grown if it is too small)
+    /// and their count into [`Params`].
+    fn write_colliders(&mut self, records: &[ColliderRecord]) {
+        if records.len() > self.collider_capacity {
+            let workgroups = (self.groups.0 * self.groups.1) as u64;
+            let point_bytes = self.fabric.points() as u64 * POINT_BYTES;
+            let (colliders, partials, readback) =
+                collider_buffers(&self.ctx.device, records.len(), workgroups, point_bytes);
+            (self.buffers.colliders, self.buffers.partials, self.buffers.readback) = (colliders, partials, readback);
+            self.bind_group = make_bind_group(&self.ctx.device, &self.layout, &self.buffers);
+            self.collider_capacity = records.len();
         }
+        if !records.is_empty() {
+            self.ctx.queue.write_buffer(&self.buffers.colliders, 0, bytemuck::cast_slice(records));
+        }
+        self.params.colliders = records.len() as u32;
         self.ctx.queue.write_buffer(&self.buffers.params, 0, bytemuck::bytes_of(&self.params));
     }
 
@@ -662,9 +691,6 @@ impl GpuBackend {
 
 /// Where the per-stage and fused kernels keep Verlet's acceleration (WORK_SUM_V in cloth.wgsl).
 const WORK_SUM_V: u64 = 5;
-/// `RESPONSE_*` in cloth.wgsl.
-const RESPONSE_REFLECT: u32 = 0;
-const RESPONSE_RAY_SPHERE: u32 = 1;
 
 impl Backend for GpuBackend {
     fn info(&self) -> BackendInfo {
@@ -688,8 +714,8 @@ impl Backend for GpuBackend {
 
     fn step_frame(&mut self, colliders: &[ColliderFrame]) -> Result<(), SolverError> {
         self.check()?;
-        let sphere = colliders.first().map(|c| (&c.shape, &c.contact, c.start.translation, c.end.translation));
-        self.write_params(sphere);
+        let records: Vec<ColliderRecord> = colliders.iter().map(ColliderRecord::of_frame).collect();
+        self.write_colliders(&records);
         let mut encoder = self.encoder();
         {
             let mut pass = encoder
@@ -733,16 +759,19 @@ impl Backend for GpuBackend {
     }
 
     fn metrics(&mut self, colliders: &[ColliderAt]) -> Result<FrameMetrics, SolverError> {
-        let contact = tela::ContactModel { response: Response::Reflect, offset: 0.0, restitution: 0.0, friction: 0.0 };
-        let sphere = colliders.first().map(|c| (&c.shape, &contact, c.pose.translation, c.pose.translation));
-        self.write_params(sphere);
+        let records: Vec<ColliderRecord> = colliders.iter().map(ColliderRecord::of_place).collect();
+        self.write_colliders(&records);
+        let layers = 1 + colliders.len() as u32;
         let mut encoder = self.encoder();
         {
             let mut pass = encoder
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("metrics"), timestamp_writes: None });
-            self.dispatch(&mut pass, &self.pipelines.metrics, 1);
+            pass.set_pipeline(&self.pipelines.metrics);
+            pass.set_bind_group(0, &self.bind_group, &[0]);
+            pass.dispatch_workgroups(self.groups.0, self.groups.1, layers);
         }
-        let bytes = (self.groups.0 * self.groups.1) as u64 * std::mem::size_of::<MetricsPartial>() as u64;
+        let workgroups = (self.groups.0 * self.groups.1) as usize;
+        let bytes = (layers as usize * workgroups * std::mem::size_of::<MetricsPartial>()) as u64;
         encoder.copy_buffer_to_buffer(&self.buffers.partials, 0, &self.buffers.readback, 0, bytes);
         let raw = self.submit_and_map(encoder, bytes)?;
         let parts: &[MetricsPartial] = bytemuck::cast_slice(&raw);
@@ -750,18 +779,24 @@ impl Backend for GpuBackend {
         let mut non_finite = 0u64;
         let mut elastic = 0.0;
         let mut gravitational = 0.0;
-        let mut contact = ContactFigures::default();
-        for q in parts {
-            contact.max_point_depth_m = contact.max_point_depth_m.max(q.max_point_depth as f64);
-            contact.max_face_depth_m = contact.max_face_depth_m.max(q.max_face_depth as f64);
-            contact.points_inside += q.points_inside as u64;
+        for q in &parts[..workgroups] {
             m.kinetic_j += q.kinetic as f64;
             gravitational += q.gravitational as f64;
             elastic += q.elastic as f64;
             m.max_strain = m.max_strain.max(q.max_strain as f64);
             non_finite += q.non_finite as u64;
         }
-        m.set_contacts(if colliders.is_empty() { Vec::new() } else { vec![contact] });
+        let per_collider = parts[workgroups..]
+            .chunks(workgroups)
+            .map(|layer| {
+                layer.iter().fold(ContactFigures::default(), |c, q| ContactFigures {
+                    max_point_depth_m: c.max_point_depth_m.max(q.max_point_depth as f64),
+                    max_face_depth_m: c.max_face_depth_m.max(q.max_face_depth as f64),
+                    points_inside: c.points_inside + q.points_inside as u64,
+                })
+            })
+            .collect();
+        m.set_contacts(per_collider);
         m.potential_j = gravitational + elastic;
         m.finite = non_finite == 0;
         Ok(m)

@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use tela::{Scene, Simulation, SolverError};
+use tela::{Response, Scene, Simulation, SolverError};
 use tela_gpu::{adapter_report, GpuBackend, GpuContext, GpuError, GpuOptions, KernelPath};
 
 #[test]
@@ -62,4 +62,73 @@ fn position_buffers_hold_the_positions() {
     let bytes = (scene.points() * 16) as u64;
     assert_eq!((hi.size(), lo.size()), (bytes, bytes));
     assert!(hi.usage().contains(wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE));
+}
+
+/// A soft 16 x 16 cloth with no collider, 1 cm above y = 0.
+fn bare_cloth() -> Scene {
+    let text = r#"
+        [cloth]
+        nx = 16
+        ny = 16
+        width_m = 0.3
+        height_m = 0.3
+        mass_kg = 0.1
+        origin_m = [-0.15, 0.01, -0.15]
+        [springs.structural]
+        enabled = true
+        k_n_per_m = 300.0
+        c_ns_per_m = 0.05
+        [springs.shear]
+        enabled = true
+        k_n_per_m = 100.0
+        c_ns_per_m = 0.02
+        [solver]
+        dt_s = 1e-4
+        substeps = 10
+        "#;
+    Scene::parse(text, "bare", "bare").unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn a_scene_without_colliders_runs_and_reports_none() {
+    let scene = bare_cloth();
+    let mut gpu = gpu(&scene, KernelPath::Auto);
+    run(&mut gpu, 3);
+    let m = gpu.metrics().expect("metrics");
+    assert!(m.colliders.is_empty() && m.points_inside == 0 && m.max_face_depth_m == 0.0, "{m:?}");
+    assert!(m.finite);
+    let mut cpu = cpu64(&scene);
+    run(&mut cpu, 3);
+    let d = max_distance(&gpu.positions().expect("gpu"), &cpu.positions().expect("cpu"));
+    assert!(d < 2e-7, "free fall: GPU {d:e} m from CPU f64");
+}
+
+#[test]
+fn the_backend_takes_more_colliders_than_its_scene_had() {
+    // Built for no collider, then stepped with two floors (a backend is told
+    // each frame's colliders): the collider buffer must grow, and the result
+    // match the CPU given the same frames.
+    let scene = bare_cloth();
+    let floor = |y: f64, friction: f64| tela::ColliderFrame {
+        kind: tela::ShapeKind::Plane,
+        shape: tela::Shape::Plane { normal: tela::DVec3::Y },
+        contact: tela::ContactModel { response: Response::Project, offset: 0.0, restitution: 0.0, friction },
+        start: tela::Pose { translation: [0.0, y, 0.0], ..Default::default() },
+        end: tela::Pose { translation: [0.0, y, 0.0], ..Default::default() },
+    };
+    let frames = [floor(0.0, 0.2), floor(0.008, 0.3)];
+    let mut g = gpu_backend(&scene, KernelPath::Auto);
+    let mut c = tela::cpu_backend(&scene, tela::Precision::F64);
+    for _ in 0..30 {
+        tela::Backend::step_frame(&mut g, &frames).expect("gpu frame");
+        c.step_frame(&frames).expect("cpu frame");
+    }
+    let (pg, pc) = (tela::Backend::positions(&mut g).expect("gpu"), c.positions().expect("cpu"));
+    assert!(pg.iter().all(|p| p[1] >= 0.008), "a point went through the upper floor");
+    let low = pc.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    assert!(low < 0.008 + 1e-6, "the cloth never reached the upper floor (lowest {low})");
+    let d = max_distance(&pg, &pc);
+    assert!(d < 2e-7, "GPU {d:e} m from CPU f64");
+    let at: Vec<tela::ColliderAt> = frames.iter().map(|f| tela::ColliderAt { shape: f.shape, pose: f.end }).collect();
+    assert_eq!(tela::Backend::metrics(&mut g, &at).expect("metrics").colliders.len(), 2);
 }

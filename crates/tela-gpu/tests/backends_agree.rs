@@ -1,56 +1,78 @@
 //! One test body, two backends: the GPU solver against the CPU f64 reference
 //! on the paper's scenes (both responses), a non-square cloth with bend
-//! springs, every integrator, and both kernel paths.
+//! springs, every integrator, both kernel paths, and the presets with every
+//! kind of collider (drape-table, capsule-arm, slope, sphere-field).
 //!
-//! The scenes start the cloth just above the collision sphere and use a coarser
-//! step (stable for 32 x 32: the estimate is above 1e-4 s), so a few hundred
-//! steps include contact; `assert_contact` proves that they did.
+//! The scenes start the cloth just above a collider and use shortened runs
+//! (and, for the paper's, a coarser step: stable for 32 x 32, the estimate is
+//! above 1e-4 s), so that a few hundred steps include contact;
+//! `assert_contact` proves that they did.
 //!
-//! Tolerance, `TOL_M = 2e-7` m after the run: about 3 f32 ulps at 1 m, 8x
-//! the largest GPU drift measured on these runs (2.5e-8 m, the same as the
-//! CPU f32 path's, printed beside it). The GPU does the CPU f32 path's
-//! arithmetic (two-float positions and velocities, stage offsets in the low
-//! part); what is left between them is f32 rounding of sqrt and division,
-//! contractions the shader compiler may choose, and contact detection in f32
-//! relative coordinates (2e-8 m at r = 0.3) where the CPU uses f64. Anything
-//! else shows above it: a contact decided differently moves a point by about
-//! `|v| dt` (1e-5 m here), and a formula that differs (Verlet's damping
-//! evaluated at v_half instead of the predicted velocity) by 1.1e-7 m in 20 frames.
+//! Tolerance on the paper's scenes, `TOL_M = 2e-7` m after the run: about 3
+//! f32 ulps at 1 m, 8x the largest GPU drift measured on these runs (2.5e-8 m,
+//! the same as the CPU f32 path's, printed beside it). The GPU does the CPU
+//! f32 path's arithmetic (two-float positions and velocities, stage offsets in
+//! the low part); what is left between them is f32 rounding of sqrt and
+//! division, contractions the shader compiler may choose, and contact
+//! detection in f32 relative coordinates (2e-8 m at r = 0.3) where the CPU uses
+//! f64. Anything else shows above it: a contact decided differently moves a
+//! point by about `|v| dt` (1e-5 m here), and a formula that differs (Verlet's
+//! damping evaluated at v_half instead of the predicted velocity) by 1.1e-7 m
+//! in 20 frames.
+//!
+//! Tolerance on the collider presets, `PRESET_TOL_M` (see there).
 
 mod common;
 
 use common::*;
-use tela::{Integrator, Response, Scene, Simulation};
+use tela::{Integrator, Motion, Response, Scene, Simulation};
 use tela_gpu::KernelPath;
 
 const TOL_M: f64 = 2e-7;
 
-/// Points within 1 mm of the collision sphere at the end: proof of contact.
-fn assert_contact(solver: &mut Simulation) {
-    let (c, _, big_r) = sphere_of(solver);
-    let near = solver
-        .positions()
-        .expect("positions")
+/// Points within 1 mm of each collider's collision surface (`sdf - o`, in
+/// f64 from the positions) at the end of the run, per collider.
+fn near_surface(solver: &mut Simulation) -> Vec<usize> {
+    let positions = solver.positions().expect("positions");
+    solver
+        .colliders()
         .iter()
-        .filter(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt() < big_r + 1e-3)
-        .count();
-    assert!(near > 0, "the run never reached the sphere: the test would not exercise collision");
+        .map(|c| {
+            positions
+                .iter()
+                .filter(|p| c.shape.sdf(c.pose().inverse_apply(tela::DVec3::from_array(**p))) - c.contact.offset < 1e-3)
+                .count()
+        })
+        .collect()
 }
 
-fn agree(name: &str, scene: &Scene, frames: u64, path: KernelPath) {
+/// Some point within 1 mm of a collider's collision surface at the end: proof of contact.
+fn assert_contact(solver: &mut Simulation) {
+    let near = near_surface(solver);
+    assert!(near.iter().any(|&n| n > 0), "the run never reached a collider: the test would not exercise collision");
+}
+
+/// Runs `scene` on the GPU, CPU f64 and CPU f32; returns the GPU's and CPU
+/// f32's largest distance from CPU f64, in m, and the CPU f64 simulation.
+fn distances(scene: &Scene, frames: u64, path: KernelPath) -> (f64, f64, Simulation) {
     let mut gpu = gpu(scene, path);
     let mut cpu = cpu64(scene);
     let mut cpu32 = cpu32(scene);
     run(&mut gpu, frames);
     run(&mut cpu, frames);
     run(&mut cpu32, frames);
-    assert_contact(&mut cpu);
     let reference = cpu.positions().expect("cpu positions");
     let d = max_distance(&gpu.positions().expect("gpu positions"), &reference);
     let d32 = max_distance(&cpu32.positions().expect("cpu f32 positions"), &reference);
+    assert!(gpu.metrics().expect("metrics").finite);
+    (d, d32, cpu)
+}
+
+fn agree(name: &str, scene: &Scene, frames: u64, path: KernelPath) {
+    let (d, d32, mut cpu) = distances(scene, frames, path);
+    assert_contact(&mut cpu);
     println!("{name} [{path:?}] after {frames} frames: GPU {d:.3e} m, CPU f32 {d32:.3e} m from CPU f64");
     assert!(d < TOL_M, "{name} [{path:?}]: GPU is {d:.3e} m from CPU f64 after {frames} frames (tolerance {TOL_M:e} m; CPU f32 is {d32:.3e} m)");
-    assert!(gpu.metrics().expect("metrics").finite);
 }
 
 fn paper(preset: &str, response: Response) -> Scene {
@@ -119,4 +141,84 @@ fn reset_replays_the_same_run() {
     assert_eq!(gpu.frame(), 0);
     run(&mut gpu, 3);
     assert_eq!(gpu.positions().expect("positions"), first, "a reset run must repeat bit for bit");
+}
+
+/// Tolerance on the collider presets (`project` with friction, every shape,
+/// rotation), 2e-6 m after the run: 3x the largest GPU distance measured on
+/// these runs (6.8e-7 m, capsule-arm fused, where CPU f32 is 7.6e-7 m away
+/// itself; drape-table 4.4e-7, sphere-field 5.9e-8, slope 5.4e-9 m). Beyond
+/// the paper scenes' sources, the GPU's collision surface lies one skin
+/// outside the CPU's (collide.wgsl: 2^-21 |p - t|, up to 4e-7 m 0.8 m from a
+/// collider's reference point, the f32 rounding it covers), so points in
+/// contact rest up to that much higher, and `project` resolves the contact in
+/// f32 local coordinates (1e-7 m at 1 m). A contact missed or a slide lost
+/// shows above it: `|v| dt` is 3e-5 m at the landing speeds here, and friction
+/// that held one step less moves a point by `g sin(theta) dt^2 / 2` per step,
+/// 1e-6 m in a few dozen steps.
+const PRESET_TOL_M: f64 = 2e-6;
+
+/// A preset with the cloth's origin moved to height `y` (just above the
+/// collider it lands on) so that contact starts at once.
+fn preset(name: &str, y: Option<f64>) -> Scene {
+    let mut s = Scene::load(name).expect("preset");
+    if let Some(y) = y {
+        s.cloth.origin_m[1] = y;
+    }
+    s.validate().expect("valid");
+    s
+}
+
+/// The preset on the GPU against CPU f64; `reached` lists the colliders that
+/// the run must bring the cloth within 1 mm of.
+fn agree_preset(name: &str, scene: &Scene, frames: u64, reached: &[usize], path: KernelPath) {
+    let (d, d32, mut cpu) = distances(scene, frames, path);
+    let near = near_surface(&mut cpu);
+    println!("{name} [{path:?}] after {frames} frames: GPU {d:.3e} m, CPU f32 {d32:.3e} m from CPU f64; points within 1 mm of each collider: {near:?}");
+    for &k in reached {
+        assert!(near[k] > 0, "{name}: the run never reached collider {k}: the test would not exercise it");
+    }
+    assert!(d < PRESET_TOL_M, "{name} [{path:?}]: GPU is {d:.3e} m from CPU f64 after {frames} frames (tolerance {PRESET_TOL_M:e} m; CPU f32 is {d32:.3e} m)");
+}
+
+#[test]
+fn drape_table_agrees_with_cpu_f64() {
+    // 5 mm above the table's collision surface (top 0.6 m, offset 6.9 mm); the
+    // floor, 0.6 m below, is not reached this soon (slope has a floor).
+    let scene = preset("drape-table", Some(0.6 + 0.0069 + 0.005));
+    agree_preset("drape-table", &scene, 15, &[0], KernelPath::PerStage);
+}
+
+#[test]
+fn capsule_arm_agrees_with_cpu_f64() {
+    // The arm turns from the start, 30 degrees in 0.25 s (instead of after
+    // 0.5 s, in 0.5 s), under a cloth dropped 3 mm above its collision
+    // surface: friction carries the cloth round.
+    let mut scene = preset("capsule-arm", None);
+    let o = tela::radius_offset(0.06, scene.cloth.width_m / (scene.cloth.nx - 1) as f64);
+    scene.cloth.origin_m[1] = 0.8 + 0.06 + o + 0.003;
+    if let Motion::Keyframes { times_s, .. } = &mut scene.colliders[0].motion {
+        *times_s = vec![0.0, 0.001, 0.25, 0.75, 1.0];
+    }
+    scene.validate().expect("valid");
+    for path in [KernelPath::PerStage, KernelPath::FusedSmallCloth] {
+        agree_preset("capsule-arm", &scene, 20, &[0], path);
+    }
+}
+
+#[test]
+fn slope_agrees_with_cpu_f64() {
+    for path in [KernelPath::PerStage, KernelPath::FusedSmallCloth] {
+        agree_preset("slope", &preset("slope", None), 30, &[0], path);
+    }
+}
+
+#[test]
+fn sphere_field_agrees_with_cpu_f64() {
+    // 3 mm above the spheres' tops (0.35 m, plus their offset).
+    let mut scene = preset("sphere-field", None);
+    let o = tela::radius_offset(0.05, scene.cloth.width_m / (scene.cloth.nx - 1) as f64);
+    scene.cloth.origin_m[1] = 0.35 + o + 0.003;
+    scene.validate().expect("valid");
+    let every: Vec<usize> = (0..64).collect();
+    agree_preset("sphere-field", &scene, 15, &every, KernelPath::PerStage);
 }

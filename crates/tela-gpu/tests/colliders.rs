@@ -7,18 +7,21 @@
 
 // The normal equations index rows and columns together.
 #![allow(clippy::needless_range_loop)]
-// Shared GPU test set-up; the GPU joins `backends` once its kernels run every collider.
-#[allow(unused)]
 mod common;
 
 use tela::{Motion, Precision, Response, Scene, Simulation};
+use tela_gpu::KernelPath;
 
 /// Builds a simulation of a scene on one backend.
 type Make = fn(&Scene) -> Simulation;
 
 /// The backends every body runs on.
 fn backends() -> Vec<(&'static str, Make)> {
-    vec![("cpu f64", |s| Simulation::cpu(s, Precision::F64)), ("cpu f32", |s| Simulation::cpu(s, Precision::F32))]
+    vec![
+        ("cpu f64", |s| Simulation::cpu(s, Precision::F64)),
+        ("cpu f32", |s| Simulation::cpu(s, Precision::F32)),
+        ("gpu", |s| common::gpu(s, KernelPath::Auto)),
+    ]
 }
 
 const G: f64 = 9.80665;
@@ -111,7 +114,10 @@ fn friction_follows_coulombs_law_on_a_slope() {
     }
 }
 
-/// A two-point cloth (one spring) dropped flat from `h` onto a floor with restitution `e`.
+/// A two-point cloth (one spring) dropped flat from `h` onto a floor with
+/// restitution `e`. A step of 0.1 ms (stable many times over for one soft
+/// spring) moves the contact by at most g dt^2 = 1e-7 m and changes the
+/// impact speed by g dt / v = 3e-4 relative, far inside the 2% the test asks.
 fn drop_scene(h: f64, e: f64) -> Scene {
     let text = format!(
         r#"
@@ -129,7 +135,7 @@ fn drop_scene(h: f64, e: f64) -> Scene {
         k_n_per_m = 10.0
         c_ns_per_m = 0.0
         [solver]
-        dt_s = 1e-5
+        dt_s = 1e-4
         substeps = 10
         [[collider]]
         shape = "plane"

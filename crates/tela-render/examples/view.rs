@@ -3,7 +3,8 @@
 //! `cargo run --release -p tela-render --example view -- [SCENE] [--frames N] [--screenshot FILE] [--size WxH] [--view V] [--no-vsync] [--f32]`
 //! Under Xvfb: `xvfb-run -a -s "-screen 0 1920x1080x24" cargo run ... -- paper-static --frames 300 --no-vsync`.
 
-use tela_render::view::{self, Backend, ViewOptions, KEY_HELP};
+use tela::BackendKind;
+use tela_render::{ViewOptions, KEY_HELP};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -30,9 +31,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let scene = tela::Scene::load(&scene_name)?;
-    let factory: tela_render::SolverFactory = Box::new(move |b| match b {
-        Backend::Cpu => Ok(tela::Simulation::cpu(&scene, precision)),
-        Backend::Gpu => Err("this example has the CPU solver only".into()),
+    let factory: tela_render::SolverFactory = Box::new(move |b, _| match b {
+        BackendKind::Cpu => Ok(tela::Simulation::cpu(&scene, precision)),
+        BackendKind::Gpu => Err("this example has the CPU solver only".into()),
     });
     let mut opts = ViewOptions::new(factory);
     opts.title = scene_name;
@@ -42,7 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     opts.frames = frames;
     opts.screenshot = shot;
     opts.print_stats = true;
-    let r = view::run(opts)?;
+    let r = tela_render::run_viewer(opts)?;
     println!(
         "{}: {} pictures, {} simulation frames in {:.2} s: {:.1} fps drawn, {:.1} simulation frames/s; mean step_frame {:.2} ms, mean draw {:.2} ms",
         r.adapter, r.frames_drawn, r.sim_frames, r.wall_s, r.draw_fps, r.sim_frames_per_s, r.mean_step_ms, r.mean_draw_ms

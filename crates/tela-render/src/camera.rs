@@ -14,7 +14,9 @@ use glam::{Mat4, Vec3};
 /// An axis-aligned box in m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
+    /// The corner with the smallest coordinates.
     pub min: Vec3,
+    /// The corner with the largest coordinates.
     pub max: Vec3,
 }
 
@@ -56,10 +58,12 @@ impl Bounds {
         })
     }
 
+    /// Whether the box holds no point.
     pub fn is_empty(&self) -> bool {
         !(self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z)
     }
 
+    /// The middle of the box (the origin when empty).
     pub fn center(&self) -> Vec3 {
         if self.is_empty() {
             Vec3::ZERO
@@ -98,7 +102,12 @@ pub enum View {
     /// From below, looking up: the underside of the cloth (+z at the bottom).
     Below,
     /// An explicit eye and target in m.
-    LookAt { eye: [f32; 3], target: [f32; 3] },
+    LookAt {
+        /// Where the camera is.
+        eye: [f32; 3],
+        /// What it looks at.
+        target: [f32; 3],
+    },
 }
 
 impl View {
@@ -188,8 +197,9 @@ pub struct Camera {
     pub up: Vec3,
     /// Vertical field of view in degrees (default: 35).
     pub fov_y_deg: f32,
-    /// Near and far clip distances in m.
+    /// Near clip distance in m.
     pub near: f32,
+    /// Far clip distance in m.
     pub far: f32,
 }
 
@@ -254,6 +264,7 @@ impl Camera {
         at(hi)
     }
 
+    /// View-from-world matrix (right-handed, looking down -z).
     pub fn view_matrix(&self) -> Mat4 {
         glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up)
     }
@@ -264,6 +275,7 @@ impl Camera {
         glam::camera::rh::proj::directx::perspective(self.fov_y_deg.to_radians(), aspect.max(1e-3), self.near, self.far)
     }
 
+    /// Clip-from-world matrix for a picture of `aspect` (width / height).
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         self.projection(aspect) * self.view_matrix()
     }

@@ -13,7 +13,12 @@ pub enum RenderError {
     NoAdapter(String),
     /// The adapter refused to open a device.
     #[error("the graphics adapter `{adapter}` refused to open a device: {reason}. Update the GPU driver, or install `mesa-vulkan-drivers` for lavapipe")]
-    NoDevice { adapter: String, reason: String },
+    NoDevice {
+        /// The adapter's name.
+        adapter: String,
+        /// What it said.
+        reason: String,
+    },
     /// No window system to open a window on.
     #[error(
         "cannot open a window: {0}. The viewer needs a display: run it on a desktop, set DISPLAY \
@@ -35,5 +40,26 @@ pub enum RenderError {
     Solver(#[from] tela::SolverError),
     /// Writing a PNG failed.
     #[error("cannot write {path}: {reason}")]
-    Save { path: PathBuf, reason: String },
+    Save {
+        /// The file.
+        path: PathBuf,
+        /// Why not.
+        reason: String,
+    },
+    /// Another failure of the GPU set-up.
+    #[error(transparent)]
+    Gpu(tela_gpu::GpuError),
+}
+
+impl RenderError {
+    /// The renderer's error for a failure to open the device ([`tela_gpu::GpuContext::request`]).
+    pub fn from_gpu(e: tela_gpu::GpuError) -> RenderError {
+        match e {
+            tela_gpu::GpuError::NoAdapter { message } => RenderError::NoAdapter(message),
+            tela_gpu::GpuError::RequestDevice { adapter, message } => {
+                RenderError::NoDevice { adapter, reason: message }
+            }
+            e => RenderError::Gpu(e),
+        }
+    }
 }

@@ -13,7 +13,9 @@ use crate::snapshot::{scene_bounds, Snapshot};
 pub struct RenderedFrame {
     /// Frames completed when the picture was taken (0 = the starting state).
     pub frame: u64,
+    /// The view it was taken from.
     pub view: View,
+    /// The picture.
     pub image: RgbaImage,
 }
 
@@ -37,8 +39,9 @@ impl Renderer {
     /// 2. The solver steps forward frame by frame, once in all: never from
     ///    scratch per picture. Each wanted frame is drawn as it is reached.
     /// 3. Every picture of the run uses the same cameras, framed on the scene's
-    ///    rest box, sphere and ground ([`scene_bounds`]), so frames and runs with
-    ///    different responses compare side by side.
+    ///    rest box, colliders and floor ([`scene_bounds`]), so frames and runs with
+    ///    different responses compare side by side; a plane collider's floor is
+    ///    laid out around the same box ([`Renderer::set_stage`]) in every picture.
     ///
     /// Pictures come back in frame order, and within a frame in `views` order.
     pub fn render_frames(
@@ -55,13 +58,27 @@ impl Renderer {
         }
         let bounds = scene_bounds(solver.fabric(), solver.colliders());
         let cameras: Vec<Camera> = views.iter().map(|&v| Camera::framing(v, &bounds, self.aspect())).collect();
+        let stage = self.stage();
+        self.set_stage(Some(bounds));
+        let out = self.render_frames_on(solver, &wanted, views, &cameras);
+        self.set_stage(stage);
+        out
+    }
+
+    fn render_frames_on(
+        &mut self,
+        solver: &mut Simulation,
+        wanted: &[u64],
+        views: &[View],
+        cameras: &[Camera],
+    ) -> Result<Vec<RenderedFrame>, RenderError> {
         let mut out = Vec::with_capacity(wanted.len() * views.len());
-        for f in wanted {
+        for &f in wanted {
             while solver.frame() < f {
                 solver.step_frame()?;
             }
             let snap = Snapshot::from_simulation(solver)?;
-            for (view, cam) in views.iter().zip(&cameras) {
+            for (view, cam) in views.iter().zip(cameras) {
                 out.push(RenderedFrame { frame: f, view: *view, image: self.render(&snap, cam)? });
             }
         }

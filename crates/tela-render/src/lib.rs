@@ -3,18 +3,22 @@
 //! - [`Renderer`] draws a [`Snapshot`] (or a cloth whose positions are in a GPU
 //!   buffer, [`ClothSource::Buffer`]) seen by a [`Camera`] into an `RgbaImage`:
 //!   the cloth as a lit, two-sided mesh with smooth normals, front and back in
-//!   their own colours, an optional checker so stretching shows; the sphere; a
-//!   ground with soft contact shadows; 4x MSAA.
+//!   their own colours, an optional checker so stretching shows; every
+//!   collider ([`ColliderShape`]: spheres, capsules, rounded boxes, and planes
+//!   as a finite checkered floor); otherwise a ground; soft contact shadows;
+//!   4x MSAA. It runs on a [`GpuContext`], tela-gpu's, so it can share the GPU
+//!   solver's device and draw the solver's buffers in place.
 //! - [`render_frames`] simulates a solver up to chosen frames, once, and draws them;
 //!   [`compose_side_by_side`] lays pictures out with labels, like the paper's tables.
-//! - [`view::run`] opens a window with an orbit camera and live controls
-//!   ([`view::KEY_HELP`]); `frames` + `screenshot` make it testable.
+//! - [`run_viewer`] opens a window with an orbit camera and live controls
+//!   ([`KEY_HELP`]); `frames` + `screenshot` make it testable.
 //!
-//! Shaders live in `src/shaders/*.wgsl`; every uniform struct is mirrored by a
-//! `#[repr(C)]` type in [`uniforms`], sizes checked against naga's layout in the tests.
+//! Shaders live in `src/shaders/*.wgsl` ([`shaders`]); every uniform and
+//! storage struct is mirrored by a `#[repr(C)]` type, sizes checked against
+//! naga's layout in the tests ([`WGSL_SIZES`]).
 //!
 //! ```no_run
-//! use tela_render::{Camera, Renderer, Snapshot, View};
+//! use tela_render::View;
 //! let scene = tela::Scene::load("paper-static")?;
 //! let mut solver = tela::Simulation::cpu(&scene, tela::Precision::F64);
 //! let pictures = tela_render::render_frames(&mut solver, &[0, 150], &[View::Front], (640, 360))?;
@@ -22,24 +26,34 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod camera;
-pub mod compose;
-pub mod error;
-pub mod frames;
-pub mod gpu;
-pub mod renderer;
-pub mod snapshot;
-pub mod uniforms;
+#![warn(missing_docs)]
+
+mod camera;
+mod compose;
+mod error;
+mod frames;
+mod renderer;
+mod scenery;
+mod shapes;
+mod snapshot;
+mod uniforms;
+// Public only because tela-cli's cli.rs still names `tela_render::view::KEY_HELP`;
+// use the flat names below.
+#[doc(hidden)]
 pub mod view;
 
-pub use camera::{Bounds, Camera, View};
-pub use compose::{compose_side_by_side, draw_text, ComposeStyle};
+pub use camera::{Bounds, Camera, View, DEFAULT_FOV_Y_DEG};
+pub use compose::{compose_side_by_side, draw_text, text_height, text_width, ComposeStyle};
 pub use error::RenderError;
 pub use frames::{render_frames, RenderedFrame};
-pub use gpu::GpuContext;
-pub use renderer::{ClothSource, Palette, PositionLayout, RenderOptions, Renderer};
-pub use snapshot::{scene_bounds, ClothMesh, Snapshot, SphereShape};
-pub use view::{Backend, SolverFactory, ViewOptions, ViewReport};
+pub use renderer::{
+    shaders, srgb_to_linear, ClothSource, Palette, PositionLayout, RenderOptions, Renderer, HEADLESS_FORMAT,
+};
+pub use shapes::ColliderShape;
+pub use snapshot::{scene_bounds, ClothMesh, Snapshot};
+pub use tela_gpu::GpuContext;
+pub use uniforms::{ClothVertex, WGSL_SIZES};
+pub use view::{run as run_viewer, SolverFactory, ViewOptions, ViewReport, KEY_HELP};
 
 /// Writes `image` as a PNG, creating the folder it goes in.
 pub fn save_png(image: &image::RgbaImage, path: &std::path::Path) -> Result<(), RenderError> {

@@ -7,51 +7,68 @@
 //! 2. the `cloth_vertices` compute pass (`shaders/cloth_vertices.wgsl`) makes
 //!    drawable vertices with smooth normals, one invocation per point. On the GPU
 //!    because a GPU solver's positions never come back to the CPU: one path for both;
-//! 3. one MSAA render pass draws the ground with the sphere's blob shadow
-//!    (`ground.wgsl`), the cloth's contact shadow (`shadow.wgsl`), the sphere
-//!    (`sphere.wgsl`) and the two-sided cloth (`cloth.wgsl`), and resolves it;
+//! 3. one MSAA render pass draws the floors with the colliders' blob shadows
+//!    (`ground.wgsl`: the ground, or the plane colliders), the cloth's contact
+//!    shadow on the first floor (`shadow.wgsl`), the solid colliders
+//!    (`solid.wgsl`: spheres, capsules, boxes, one instanced draw per mesh) and
+//!    the two-sided cloth (`cloth.wgsl`), and resolves it;
 //! 4. headless, the resolved picture is copied to a buffer and read back as an `RgbaImage`.
 
 use std::borrow::Cow;
 
 use glam::Vec3;
 use image::RgbaImage;
+use tela_gpu::GpuContext;
 use wgpu::util::DeviceExt;
 
 use crate::camera::{Bounds, Camera};
 use crate::error::RenderError;
-use crate::gpu::GpuContext;
-use crate::snapshot::{ground_height, ClothMesh, Snapshot, SphereShape};
-use crate::uniforms::{ClothGridUniforms, ClothVertex, FrameUniforms};
+use crate::scenery::{self, Colors};
+use crate::shapes::{solid_bounds, ColliderShape};
+use crate::snapshot::{ground_height, ClothMesh, Snapshot};
+use crate::uniforms::{Caster, ClothGridUniforms, ClothVertex, FloorInstance, FrameUniforms, SolidInstance};
 
 /// The WGSL sources, as the pipelines get them (the draw shaders after `common.wgsl`).
 pub mod shaders {
+    /// The per-frame uniforms and the lighting, shared by the draw shaders.
     pub const COMMON: &str = include_str!("shaders/common.wgsl");
+    /// The compute pass that makes the cloth's vertices and normals.
     pub const CLOTH_VERTICES: &str = include_str!("shaders/cloth_vertices.wgsl");
+    /// The two-sided cloth.
     pub const CLOTH: &str = concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/cloth.wgsl"));
-    pub const SPHERE: &str = concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/sphere.wgsl"));
+    /// Spheres, capsules and boxes.
+    pub const SOLID: &str = concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/solid.wgsl"));
+    /// The floors and the blob shadows on them.
     pub const GROUND: &str = concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/ground.wgsl"));
+    /// The cloth's contact shadow.
     pub const SHADOW: &str = concat!(include_str!("shaders/common.wgsl"), include_str!("shaders/shadow.wgsl"));
     /// Every module as compiled: (file, source).
     pub const ALL: &[(&str, &str)] = &[
         ("cloth_vertices.wgsl", CLOTH_VERTICES),
         ("cloth.wgsl", CLOTH),
-        ("sphere.wgsl", SPHERE),
+        ("solid.wgsl", SOLID),
         ("ground.wgsl", GROUND),
         ("shadow.wgsl", SHADOW),
     ];
 }
 
-/// Colours of the picture, as sRGB bytes.
+/// Colours of the picture, as sRGB bytes. Each kind of thing has a hue of its
+/// own, so that a picture can be checked by its pixels' hues.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Palette {
     /// Front face of the cloth (default: orange, `[230, 120, 40]`).
     pub cloth_front: [u8; 3],
     /// Back face of the cloth (default: blue, `[40, 110, 220]`).
     pub cloth_back: [u8; 3],
-    /// The sphere (default: jade green, `[90, 180, 120]`).
+    /// Sphere colliders (default: jade green, `[90, 180, 120]`).
     pub sphere: [u8; 3],
-    /// The ground (default: light grey, `[150, 150, 150]`).
+    /// Capsule colliders (default: violet, `[150, 100, 210]`).
+    pub capsule: [u8; 3],
+    /// Box colliders (default: rose, `[190, 60, 130]`).
+    pub rounded_box: [u8; 3],
+    /// Plane colliders, the floor they make (default: olive, `[165, 170, 100]`).
+    pub plane: [u8; 3],
+    /// The ground of scenes without a plane collider (default: light grey, `[150, 150, 150]`).
     pub ground: [u8; 3],
     /// Behind everything (default: dark grey, `[40, 40, 44]`).
     pub background: [u8; 3],
@@ -63,6 +80,9 @@ impl Default for Palette {
             cloth_front: [230, 120, 40],
             cloth_back: [40, 110, 220],
             sphere: [90, 180, 120],
+            capsule: [150, 100, 210],
+            rounded_box: [190, 60, 130],
+            plane: [165, 170, 100],
             ground: [150, 150, 150],
             background: [40, 40, 44],
         }
@@ -78,7 +98,8 @@ pub struct RenderOptions {
     pub checker_cells: u32,
     /// How much the dark checker squares darken, 0..1 (default: 0.3).
     pub checker_darkening: f32,
-    /// Ground height in m (default: `None` = y = 0, or under the lowest point drawn).
+    /// Ground height in m, for scenes without a plane collider (default: `None`
+    /// = y = 0, or under the lowest point drawn).
     pub ground_y: Option<f32>,
     /// Height in m over which the cloth's contact shadow fades (default: 0.15).
     pub shadow_falloff_m: f32,
@@ -86,6 +107,7 @@ pub struct RenderOptions {
     pub light_dir: [f32; 3],
     /// Share of ambient light 0..1 (default: 0.35).
     pub ambient: f32,
+    /// Colours (default: [`Palette::default`]).
     pub palette: Palette,
 }
 
@@ -116,7 +138,7 @@ pub struct PositionLayout {
 impl PositionLayout {
     /// `[x, y, z]` per point, packed: what CPU uploads use.
     pub const PACKED_XYZ: PositionLayout = PositionLayout { stride: 3, offset: 0 };
-    /// `vec4<f32>` per point, xyz + anything in w (e.g. inverse mass).
+    /// `vec4<f32>` per point, xyz + anything in w (e.g. inverse mass): a GPU solver's positions.
     pub const VEC4: PositionLayout = PositionLayout { stride: 4, offset: 0 };
 }
 
@@ -127,7 +149,12 @@ pub enum ClothSource<'a> {
     Positions(&'a [[f32; 3]]),
     /// A buffer on the renderer's device (made with `BufferUsages::STORAGE`),
     /// e.g. a GPU solver's positions, read in place: nothing is copied back.
-    Buffer { buffer: &'a wgpu::Buffer, layout: PositionLayout },
+    Buffer {
+        /// The buffer.
+        buffer: &'a wgpu::Buffer,
+        /// Where each point is in it.
+        layout: PositionLayout,
+    },
 }
 
 /// The device-side state of one cloth mesh.
@@ -170,26 +197,77 @@ struct Pipelines {
     compute_layout: wgpu::BindGroupLayout,
     ground: wgpu::RenderPipeline,
     shadow: wgpu::RenderPipeline,
-    sphere: wgpu::RenderPipeline,
+    solid: wgpu::RenderPipeline,
     cloth: wgpu::RenderPipeline,
+}
+
+/// A mesh on the device.
+struct Mesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// A vertex or storage buffer rewritten every picture, grown as needed.
+struct Growable {
+    label: &'static str,
+    usage: wgpu::BufferUsages,
+    buffer: wgpu::Buffer,
+}
+
+impl Growable {
+    fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages, size: u64) -> Self {
+        let usage = usage | wgpu::BufferUsages::COPY_DST;
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage,
+            mapped_at_creation: false,
+        });
+        Growable { label, usage, buffer }
+    }
+
+    /// Writes `data`; true when the buffer had to be made anew (bind groups naming it are stale).
+    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) -> bool {
+        let grew = data.len() as u64 > self.buffer.size();
+        if grew {
+            let size = (data.len() as u64).next_power_of_two();
+            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size,
+                usage: self.usage,
+                mapped_at_creation: false,
+            });
+        }
+        if !data.is_empty() {
+            queue.write_buffer(&self.buffer, 0, data);
+        }
+        grew
+    }
 }
 
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 /// The headless picture's format: shading is linear, stored as sRGB.
 pub const HEADLESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The stencil value the first floor leaves, where the cloth's contact shadow may fall.
+const SHADOW_FLOOR_STENCIL: u32 = 1;
 
-/// Draws cloth, sphere and ground; headless into images or into a window's surface.
+/// Draws cloth, colliders and floor; headless into images or into a window's surface.
 pub struct Renderer {
     gpu: GpuContext,
     format: wgpu::TextureFormat,
     samples: u32,
     options: RenderOptions,
+    stage: Option<Bounds>,
     pipelines: Pipelines,
     frame: wgpu::Buffer,
+    frame_layout: wgpu::BindGroupLayout,
     frame_bind: wgpu::BindGroup,
-    sphere_vertices: wgpu::Buffer,
-    sphere_indices: wgpu::Buffer,
-    sphere_index_count: u32,
+    sphere_mesh: Mesh,
+    cube_mesh: Mesh,
+    solids: Growable,
+    floors: Growable,
+    casters: Growable,
     targets: Targets,
     cloth: Option<ClothGpu>,
 }
@@ -198,7 +276,8 @@ impl Renderer {
     /// A renderer for `width x height` pictures on the first suitable adapter
     /// (lavapipe where there is no GPU), with [`RenderOptions::default`].
     pub fn headless(width: u32, height: u32) -> Result<Renderer, RenderError> {
-        Self::headless_with(GpuContext::new()?, width, height, RenderOptions::default())
+        let gpu = GpuContext::request().map_err(RenderError::from_gpu)?;
+        Self::headless_with(gpu, width, height, RenderOptions::default())
     }
 
     /// A headless renderer on a given device, e.g. the one a GPU solver runs on,
@@ -250,7 +329,10 @@ impl Renderer {
 
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
-            entries: &[layout_entry(0, wgpu::ShaderStages::VERTEX_FRAGMENT, wgpu::BufferBindingType::Uniform)],
+            entries: &[
+                layout_entry(0, wgpu::ShaderStages::VERTEX_FRAGMENT, wgpu::BufferBindingType::Uniform),
+                layout_entry(1, wgpu::ShaderStages::FRAGMENT, wgpu::BufferBindingType::Storage { read_only: true }),
+            ],
         });
         let compute_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("cloth_vertices"),
@@ -267,34 +349,56 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let frame_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &frame_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() }],
-        });
-        let (verts, idx) = uv_sphere(48, 24);
-        let sphere_vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("sphere vertices"),
-            contents: bytemuck::cast_slice(&verts),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let sphere_indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("sphere indices"),
-            contents: bytemuck::cast_slice(&idx),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let casters = Growable::new(
+            device,
+            "shadow casters",
+            wgpu::BufferUsages::STORAGE,
+            16 * std::mem::size_of::<Caster>() as u64,
+        );
+        let frame_bind = frame_bind_group(device, &frame_layout, &frame, &casters.buffer);
+        let mesh = |label: &str, (v, i): (Vec<[f32; 4]>, Vec<u32>)| Mesh {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(&v),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(&i),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count: i.len() as u32,
+        };
+        let sphere_mesh = mesh("sphere mesh", scenery::uv_sphere(48, 24));
+        let cube_mesh = mesh("rounded cube mesh", scenery::rounded_cube(6));
+        let solids = Growable::new(
+            device,
+            "solid instances",
+            wgpu::BufferUsages::VERTEX,
+            16 * std::mem::size_of::<SolidInstance>() as u64,
+        );
+        let floors = Growable::new(
+            device,
+            "floor instances",
+            wgpu::BufferUsages::VERTEX,
+            4 * std::mem::size_of::<FloorInstance>() as u64,
+        );
         let targets = Targets::new(device, format, samples, width, height, headless);
         Ok(Renderer {
             gpu,
             format,
             samples,
             options,
+            stage: None,
             pipelines,
             frame,
+            frame_layout,
             frame_bind,
-            sphere_vertices,
-            sphere_indices,
-            sphere_index_count: idx.len() as u32,
+            sphere_mesh,
+            cube_mesh,
+            solids,
+            floors,
+            casters,
             targets,
             cloth: None,
         })
@@ -320,6 +424,7 @@ impl Renderer {
         self.samples
     }
 
+    /// How pictures are drawn.
     pub fn options(&self) -> &RenderOptions {
         &self.options
     }
@@ -328,6 +433,21 @@ impl Renderer {
     /// (`msaa` is fixed when the renderer is made).
     pub fn set_options(&mut self, options: RenderOptions) {
         self.options = RenderOptions { msaa: self.options.msaa, ..options };
+    }
+
+    /// Sets the box a plane collider's floor is laid out around: a square
+    /// centred under the box's centre, reaching 2.5 times the box's radius to
+    /// each side, tiles about a quarter of the radius wide. Set it to a run's
+    /// [`crate::scene_bounds`] so the floor stays put from picture to picture
+    /// ([`Renderer::render_frames`] and the viewer do). `None` (the default):
+    /// each picture's own box, its cloth (if on the CPU) and solid colliders.
+    pub fn set_stage(&mut self, stage: Option<Bounds>) {
+        self.stage = stage;
+    }
+
+    /// The box set by [`Renderer::set_stage`].
+    pub fn stage(&self) -> Option<Bounds> {
+        self.stage
     }
 
     /// Changes the picture size (e.g. when a window is resized).
@@ -340,16 +460,16 @@ impl Renderer {
 
     /// Draws `snapshot` seen by `camera` and reads the picture back.
     pub fn render(&mut self, snapshot: &Snapshot, camera: &Camera) -> Result<RgbaImage, RenderError> {
-        self.render_source(&snapshot.mesh, ClothSource::Positions(&snapshot.positions), snapshot.sphere, camera)
+        self.render_source(&snapshot.mesh, ClothSource::Positions(&snapshot.positions), &snapshot.colliders, camera)
     }
 
-    /// Draws the cloth `mesh` with positions from `source`, and `sphere`, and reads the picture back.
+    /// Draws the cloth `mesh` with positions from `source`, and `colliders`, and reads the picture back.
     /// Only for headless renderers (see [`Renderer::headless`]).
     pub fn render_source(
         &mut self,
         mesh: &ClothMesh,
         source: ClothSource<'_>,
-        sphere: Option<SphereShape>,
+        colliders: &[ColliderShape],
         camera: &Camera,
     ) -> Result<RgbaImage, RenderError> {
         let Some(h) = &self.targets.headless else {
@@ -358,7 +478,7 @@ impl Renderer {
             ));
         };
         let view = h.view.clone();
-        let mut encoder = self.draw(mesh, source, sphere, camera, &view)?;
+        let mut encoder = self.draw(mesh, source, colliders, camera, &view)?;
         let h = self.targets.headless.as_ref().expect("checked above");
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -391,34 +511,45 @@ impl Renderer {
     /// Records one picture into `target` (a view of a texture of the renderer's format
     /// and size, e.g. a window's surface texture) and returns the encoder, not yet
     /// submitted, so the caller can add copies (screenshots) before submitting.
-    /// CPU positions are queued for upload at once.
+    /// CPU positions and the colliders are queued for upload at once.
     pub fn draw(
         &mut self,
         mesh: &ClothMesh,
         source: ClothSource<'_>,
-        sphere: Option<SphereShape>,
+        colliders: &[ColliderShape],
         camera: &Camera,
         target: &wgpu::TextureView,
     ) -> Result<wgpu::CommandEncoder, RenderError> {
         mesh.validate()?;
         self.prepare_cloth(mesh, source)?;
-        let ground_y = self.options.ground_y.unwrap_or_else(|| match source {
-            ClothSource::Positions(p) => {
-                let mut b = Bounds::of_points(p);
-                if let Some(s) = &sphere {
-                    b.include_sphere(Vec3::from(s.center), s.radius);
-                }
-                ground_height(&b)
+        // What the picture holds, for the ground's height and a floor without a stage.
+        let mut content = solid_bounds(colliders);
+        if let ClothSource::Positions(p) = source {
+            for q in p {
+                content.include(Vec3::from(*q));
             }
-            ClothSource::Buffer { .. } => sphere.map_or(0.0, |s| (s.center[1] - s.radius).min(0.0)),
-        });
-        let uniforms = self.frame_uniforms(camera, sphere, ground_y);
-        self.gpu.queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&uniforms));
+        }
+        let ground_y = self.options.ground_y.unwrap_or_else(|| ground_height(&content));
+        let colors = self.colors();
+        let floors = scenery::floors(colliders, &self.stage.unwrap_or(content), ground_y, camera, &colors);
+        let (solids, spheres) = scenery::solid_instances(colliders, &colors);
+        let mut casters = scenery::casters(colliders);
+        let caster_count = casters.len() as u32;
+        if casters.is_empty() {
+            casters.push(Caster { a: [0.0; 4], b: [0.0; 4] }); // a binding is never empty
+        }
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        self.floors.write(device, queue, bytemuck::cast_slice(&floors));
+        self.solids.write(device, queue, bytemuck::cast_slice(&solids));
+        if self.casters.write(device, queue, bytemuck::cast_slice(&casters)) {
+            self.frame_bind = frame_bind_group(device, &self.frame_layout, &self.frame, &self.casters.buffer);
+        }
+        let uniforms = self.frame_uniforms(camera, &floors[0], caster_count);
+        queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(&uniforms));
 
         let cloth = self.cloth.as_ref().expect("prepared above");
         let (_, cloth_bind) = cloth.bind.as_ref().expect("prepared above");
-        let mut encoder =
-            self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("picture") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("picture") });
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("cloth_vertices"),
@@ -460,20 +591,35 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.frame_bind, &[]);
+            // The first floor marks where the cloth's shadow may fall; any other
+            // floor drawn over it takes that away again.
             pass.set_pipeline(&self.pipelines.ground);
+            pass.set_vertex_buffer(0, self.floors.buffer.slice(..));
+            pass.set_stencil_reference(SHADOW_FLOOR_STENCIL);
             pass.draw(0..6, 0..1);
+            if floors.len() > 1 {
+                pass.set_stencil_reference(0);
+                pass.draw(0..6, 1..floors.len() as u32);
+            }
 
             pass.set_pipeline(&self.pipelines.shadow);
-            pass.set_stencil_reference(0);
+            pass.set_stencil_reference(SHADOW_FLOOR_STENCIL);
             pass.set_vertex_buffer(0, cloth.vertices.slice(..));
             pass.set_index_buffer(cloth.index.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..cloth.index_count, 0, 0..1);
 
-            if sphere.is_some() {
-                pass.set_pipeline(&self.pipelines.sphere);
-                pass.set_vertex_buffer(0, self.sphere_vertices.slice(..));
-                pass.set_index_buffer(self.sphere_indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..self.sphere_index_count, 0, 0..1);
+            if !solids.is_empty() {
+                pass.set_pipeline(&self.pipelines.solid);
+                pass.set_vertex_buffer(1, self.solids.buffer.slice(..));
+                for (mesh, range) in
+                    [(&self.sphere_mesh, 0..spheres as u32), (&self.cube_mesh, spheres as u32..solids.len() as u32)]
+                {
+                    if !range.is_empty() {
+                        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(0..mesh.index_count, 0, range);
+                    }
+                }
             }
 
             pass.set_pipeline(&self.pipelines.cloth);
@@ -610,7 +756,19 @@ impl Renderer {
         Ok(())
     }
 
-    fn frame_uniforms(&self, camera: &Camera, sphere: Option<SphereShape>, ground_y: f32) -> FrameUniforms {
+    fn colors(&self) -> Colors {
+        let p = &self.options.palette;
+        let lin = |c: [u8; 3]| c.map(srgb_to_linear);
+        Colors {
+            sphere: lin(p.sphere),
+            capsule: lin(p.capsule),
+            rounded_box: lin(p.rounded_box),
+            plane: lin(p.plane),
+            ground: lin(p.ground),
+        }
+    }
+
+    fn frame_uniforms(&self, camera: &Camera, shadow_floor: &FloorInstance, casters: u32) -> FrameUniforms {
         let o = &self.options;
         let p = &o.palette;
         let color = |c: [u8; 3]| {
@@ -618,8 +776,8 @@ impl Renderer {
             [l[0], l[1], l[2], 1.0]
         };
         let light = Vec3::from(o.light_dir).try_normalize().unwrap_or(Vec3::Y);
-        let span = (camera.eye - camera.target).length();
-        let sphere = sphere.map_or([0.0; 4], |s| [s.center[0], s.center[1], s.center[2], s.radius]);
+        let n = Vec3::from_slice(&shadow_floor.normal_fade);
+        let d = n.dot(Vec3::from_slice(&shadow_floor.center_extent));
         let cells = o.checker_cells as f32;
         FrameUniforms {
             view_proj: camera.view_proj(self.aspect()).to_cols_array_2d(),
@@ -627,19 +785,33 @@ impl Renderer {
             light_dir: [light.x, light.y, light.z, o.ambient.clamp(0.0, 1.0)],
             cloth_front: color(p.cloth_front),
             cloth_back: color(p.cloth_back),
-            sphere_color: color(p.sphere),
-            ground_color: color(p.ground),
             background: color(p.background),
-            sphere,
-            ground: [ground_y, 3.0 * span + 2.0, camera.target.x, camera.target.z],
+            shadow_floor: [n.x, n.y, n.z, d],
             checker: [
                 cells,
                 cells,
                 if o.checker_cells > 0 { o.checker_darkening.clamp(0.0, 1.0) } else { 0.0 },
                 o.shadow_falloff_m,
             ],
+            counts: [casters, 0, 0, 0],
         }
     }
+}
+
+fn frame_bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    frame: &wgpu::Buffer,
+    casters: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("frame"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: casters.as_entire_binding() },
+        ],
+    })
 }
 
 impl Targets {
@@ -720,16 +892,31 @@ impl Pipelines {
             immediate_size: 0,
         });
         const CLOTH_ATTRS: [wgpu::VertexAttribute; 2] = wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4];
-        const SPHERE_ATTRS: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x3];
+        const SOLID_MESH_ATTRS: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x4];
+        const SOLID_INSTANCE_ATTRS: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+            1 => Float32x4, 2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
+        ];
+        const FLOOR_ATTRS: [wgpu::VertexAttribute; 5] =
+            wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x4, 4 => Float32x4];
         let cloth_layout = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<ClothVertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &CLOTH_ATTRS,
         };
-        let sphere_layout = wgpu::VertexBufferLayout {
-            array_stride: 12,
+        let solid_mesh_layout = wgpu::VertexBufferLayout {
+            array_stride: 16,
             step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &SPHERE_ATTRS,
+            attributes: &SOLID_MESH_ATTRS,
+        };
+        let solid_instance_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<SolidInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &SOLID_INSTANCE_ATTRS,
+        };
+        let floor_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<FloorInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &FLOOR_ATTRS,
         };
         let opaque = wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
@@ -737,6 +924,20 @@ impl Pipelines {
             depth_compare: Some(wgpu::CompareFunction::Less),
             stencil: wgpu::StencilState::default(),
             bias: wgpu::DepthBiasState::default(),
+        };
+        // The floors leave the stencil reference where they are drawn, and
+        // stand back a little in depth, so a cloth lying on a floor (exactly on
+        // its plane) is drawn over it rather than fighting it.
+        let mark = wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Always,
+            fail_op: wgpu::StencilOperation::Keep,
+            depth_fail_op: wgpu::StencilOperation::Keep,
+            pass_op: wgpu::StencilOperation::Replace,
+        };
+        let floor_depth = wgpu::DepthStencilState {
+            stencil: wgpu::StencilState { front: mark, back: mark, read_mask: 0xff, write_mask: 0xff },
+            bias: wgpu::DepthBiasState { constant: 4, slope_scale: 1.5, clamp: 0.0 },
+            ..opaque.clone()
         };
         let once = wgpu::StencilFaceState {
             compare: wgpu::CompareFunction::Equal,
@@ -796,15 +997,15 @@ impl Pipelines {
         Pipelines {
             cloth_vertices,
             compute_layout,
-            // Culled from below, so a camera under the ground sees the cloth's underside.
+            // Culled from below, so a camera under the floor sees the cloth's underside.
             ground: make(
                 "ground.wgsl",
                 shaders::GROUND,
                 "vs_ground",
                 "fs_ground",
-                &[],
+                &[Some(floor_layout)],
                 Some(wgpu::Face::Back),
-                opaque.clone(),
+                floor_depth,
                 None,
             ),
             shadow: make(
@@ -817,12 +1018,12 @@ impl Pipelines {
                 shadow_depth,
                 Some(multiply),
             ),
-            sphere: make(
-                "sphere.wgsl",
-                shaders::SPHERE,
-                "vs_sphere",
-                "fs_sphere",
-                &[Some(sphere_layout)],
+            solid: make(
+                "solid.wgsl",
+                shaders::SOLID,
+                "vs_solid",
+                "fs_solid",
+                &[Some(solid_mesh_layout), Some(solid_instance_layout)],
                 Some(wgpu::Face::Back),
                 opaque.clone(),
                 None,
@@ -865,39 +1066,6 @@ pub fn srgb_to_linear(c: u8) -> f32 {
     }
 }
 
-/// A unit sphere: `lon x lat` quads, triangles counter-clockwise seen from outside.
-fn uv_sphere(lon: u32, lat: u32) -> (Vec<[f32; 3]>, Vec<u32>) {
-    let mut v = Vec::new();
-    for j in 0..=lat {
-        let theta = std::f32::consts::PI * j as f32 / lat as f32;
-        // Exactly on the axis at the poles, so their sliver triangles are dropped.
-        let (st, ct) = if j == 0 || j == lat { (0.0, if j == 0 { 1.0 } else { -1.0 }) } else { theta.sin_cos() };
-        for i in 0..=lon {
-            let phi = std::f32::consts::TAU * i as f32 / lon as f32;
-            v.push([st * phi.cos(), ct, st * phi.sin()]);
-        }
-    }
-    let mut idx = Vec::new();
-    let row = lon + 1;
-    for j in 0..lat {
-        for i in 0..lon {
-            let (a, b, c, d) = (j * row + i, j * row + i + 1, (j + 1) * row + i + 1, (j + 1) * row + i);
-            for mut t in [[a, b, c], [a, c, d]] {
-                let [p, q, r] = t.map(|k| Vec3::from(v[k as usize]));
-                let n = (q - p).cross(r - p);
-                if n.length() < 1e-9 {
-                    continue; // degenerate at a pole
-                }
-                if n.dot(p + q + r) < 0.0 {
-                    t.swap(1, 2);
-                }
-                idx.extend(t);
-            }
-        }
-    }
-    (v, idx)
-}
-
 /// Waits for `buffer` to map and copies its bytes out.
 fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
     let (tx, rx) = std::sync::mpsc::channel();
@@ -931,20 +1099,4 @@ pub(crate) fn read_texture_buffer(
         }
     }
     RgbaImage::from_raw(width, height, out).ok_or_else(|| RenderError::Readback("picture buffer too small".into()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn uv_sphere_faces_outwards_and_is_closed() {
-        let (v, idx) = uv_sphere(16, 8);
-        for t in idx.chunks(3) {
-            let [p, q, r] = [t[0], t[1], t[2]].map(|k| Vec3::from(v[k as usize]));
-            assert!((q - p).cross(r - p).dot(p + q + r) > 0.0);
-        }
-        // 16 x 8 quads less the 2 x 16 degenerate pole triangles.
-        assert_eq!(idx.len() / 3, 2 * 16 * 8 - 2 * 16);
-    }
 }

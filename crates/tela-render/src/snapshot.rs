@@ -1,37 +1,19 @@
-//! What a picture shows: the cloth's grid and positions, and the sphere.
+//! What a picture shows: the cloth's grid and positions, and the colliders.
 
 use glam::Vec3;
-use tela::{Collider, Fabric, Shape, Simulation};
+use tela::{Collider, Fabric, Simulation};
 
 use crate::camera::Bounds;
 use crate::error::RenderError;
-
-/// The sphere collider as drawn.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SphereShape {
-    /// Centre in m.
-    pub center: [f32; 3],
-    /// True radius `r` in m (the cloth rests on `r + o`, a hair outside).
-    pub radius: f32,
-}
-
-impl SphereShape {
-    /// The first sphere among `colliders`, where it stands now.
-    pub fn first_of(colliders: &[Collider]) -> Option<SphereShape> {
-        colliders.iter().find_map(|c| match c.shape {
-            Shape::Sphere { radius } => {
-                Some(SphereShape { center: c.pose().translation.map(|x| x as f32), radius: radius as f32 })
-            }
-            _ => None,
-        })
-    }
-}
+use crate::shapes::{floor_plane, ColliderShape};
 
 /// The cloth's topology as drawn: an `nx x ny` grid of points, row-major
 /// (`p = j * nx + i`), and its triangles as indices into it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ClothMesh {
+    /// Points along the grid's i axis.
     pub nx: usize,
+    /// Points along the grid's j axis.
     pub ny: usize,
     /// Counter-clockwise seen from the front (the cloth's +y side when it starts flat in xz).
     pub triangles: Vec<[u32; 3]>,
@@ -59,6 +41,7 @@ impl ClothMesh {
         Self { nx, ny, triangles }
     }
 
+    /// Points in the grid, `nx * ny`.
     pub fn points(&self) -> usize {
         self.nx * self.ny
     }
@@ -82,10 +65,12 @@ impl ClothMesh {
 /// One moment of a scene, owned on the CPU: everything [`crate::Renderer::render`] draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
+    /// The cloth's grid.
     pub mesh: ClothMesh,
     /// Point positions in m, `mesh.nx * mesh.ny` of them, row-major.
     pub positions: Vec<[f32; 3]>,
-    pub sphere: Option<SphereShape>,
+    /// Every collider where it stands, in scene order.
+    pub colliders: Vec<ColliderShape>,
 }
 
 impl Snapshot {
@@ -95,28 +80,28 @@ impl Snapshot {
         Ok(Self::from_fabric(sim.fabric(), &positions, sim.colliders()))
     }
 
-    /// A snapshot of `fabric` at `positions` (f64, as backends report them).
+    /// A snapshot of `fabric` at `positions` (f64, as backends report them), with `colliders` where they stand.
     pub fn from_fabric(fabric: &Fabric, positions: &[[f64; 3]], colliders: &[Collider]) -> Self {
         Self {
             mesh: ClothMesh::from_fabric(fabric),
             positions: positions.iter().map(|p| p.map(|x| x as f32)).collect(),
-            sphere: SphereShape::first_of(colliders),
+            colliders: ColliderShape::all(colliders),
         }
     }
 
-    /// The box around the cloth and the sphere.
+    /// The box around the cloth and the colliders (planes, unbounded, left out).
     pub fn bounds(&self) -> Bounds {
         let mut b = Bounds::of_points(&self.positions);
-        if let Some(s) = &self.sphere {
-            b.include_sphere(Vec3::from(s.center), s.radius);
+        for c in &self.colliders {
+            c.include_in(&mut b);
         }
         b
     }
 }
 
-/// The ground height for a scene: at y = 0, or just under the lowest point of
-/// `bounds` where something reaches below 0.
-pub fn ground_height(bounds: &Bounds) -> f32 {
+/// The ground height for a scene without a plane collider: at y = 0, or just
+/// under the lowest point of `bounds` where something reaches below 0.
+pub(crate) fn ground_height(bounds: &Bounds) -> f32 {
     if bounds.is_empty() {
         0.0
     } else {
@@ -126,11 +111,16 @@ pub fn ground_height(bounds: &Bounds) -> f32 {
 
 /// The box a whole run of a scene is framed by, so that every frame (and every
 /// response method) of a run is seen by the same camera: the cloth at rest, the
-/// sphere at its start, and the ground under them (y = 0, or lower if either reaches below it).
+/// colliders at their start, and the floor under them: the first plane
+/// collider where there is one (the point of it under the box's centre), else
+/// the ground (y = 0, or lower if anything reaches below it).
 pub fn scene_bounds(fabric: &Fabric, colliders: &[Collider]) -> Bounds {
     let rest = Snapshot::from_fabric(fabric, &fabric.rest_positions, colliders);
     let mut b = rest.bounds();
     let c = b.center();
-    b.include(Vec3::new(c.x, ground_height(&b), c.z));
+    match floor_plane(&rest.colliders) {
+        Some((point, normal)) => b.include(c - normal * normal.dot(c - point)),
+        None => b.include(Vec3::new(c.x, ground_height(&b), c.z)),
+    }
     b
 }

@@ -3,10 +3,13 @@
 //! Each picture:
 //! 1. unless paused, the solver steps one frame (`substeps` steps) — the paper's
 //!    frame is one simulation frame per drawn frame;
-//! 2. the positions are read (CPU solvers: no copy beyond `positions()`), and the
-//!    renderer draws them into the window's surface;
-//! 3. every half second the window title shows the frame, the drawn frame rate
-//!    and the simulation rate (frames/s and simulated time per wall-clock second).
+//! 2. the renderer draws the cloth and every collider into the window's
+//!    surface: a GPU solver's positions straight from its position buffer (the
+//!    solver runs on the viewer's device, see [`SolverFactory`]), nothing read
+//!    back; a CPU solver's from `positions()`;
+//! 3. every half second the window title shows the frame, the drawn frame rate,
+//!    the simulation rate (frames/s and simulated time per wall-clock second)
+//!    and the selected collider.
 //!
 //! Keys are listed in [`KEY_HELP`] (printed on `?`). With
 //! [`ViewOptions::frames`] and [`ViewOptions::screenshot`] the viewer runs that
@@ -18,7 +21,8 @@ use std::time::{Duration, Instant};
 
 use glam::{Vec2, Vec3, Vec4Swizzles};
 use image::RgbaImage;
-use tela::{Response, Simulation};
+use tela::{BackendKind, Response, ShapeKind, Simulation};
+use tela_gpu::{GpuBackend, GpuContext};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -28,51 +32,31 @@ use winit::window::{Window, WindowId};
 
 use crate::camera::{Camera, View};
 use crate::error::RenderError;
-use crate::gpu::{new_instance, GpuContext};
-use crate::renderer::{read_texture_buffer, ClothSource, RenderOptions, Renderer};
-use crate::snapshot::{scene_bounds, ClothMesh, SphereShape};
+use crate::renderer::{read_texture_buffer, ClothSource, PositionLayout, RenderOptions, Renderer};
+use crate::shapes::ColliderShape;
+use crate::snapshot::{scene_bounds, ClothMesh};
 
 /// The viewer's keys and mouse, for `?` and `--help`.
 pub const KEY_HELP: &str = "\
 tela view: keys and mouse
   left drag           orbit the camera around its target
   wheel               zoom in and out
-  shift + left drag   move the sphere in the view plane
+  tab, shift + tab    select the next, previous collider (the title names it)
+  shift + left drag   move the selected collider in the view plane
+  m                   cycle the selected collider's response:
+                      reflect -> ray-sphere (spheres only) -> project
   space               pause / run
   n or .              single step: pause and advance one frame
   r                   reset the simulation to frame 0
-  m                   switch the response method (reflect <-> ray-sphere)
   b                   switch the solver backend (cpu <-> gpu), restarting at frame 0
   1 2 3 4 5 0         views: front, back, side, top, below, default
   ?  or h             print this help
   q or escape         quit";
 
-/// Which solver backend the viewer asks its factory for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Backend {
-    #[default]
-    Cpu,
-    Gpu,
-}
-
-impl Backend {
-    pub fn name(self) -> &'static str {
-        match self {
-            Backend::Cpu => "cpu",
-            Backend::Gpu => "gpu",
-        }
-    }
-    /// The other backend (what `b` switches to).
-    pub fn other(self) -> Backend {
-        match self {
-            Backend::Cpu => Backend::Gpu,
-            Backend::Gpu => Backend::Cpu,
-        }
-    }
-}
-
-/// Makes a solver for a backend; an `Err` is shown to the user and the current solver kept.
-pub type SolverFactory = Box<dyn FnMut(Backend) -> Result<Simulation, String>>;
+/// Makes a solver for a backend, on the viewer's device (`GpuContext`): a GPU
+/// solver made on it is drawn from its own buffers. An `Err` is shown to the
+/// user and the current solver kept.
+pub type SolverFactory = Box<dyn FnMut(BackendKind, &GpuContext) -> Result<Simulation, String>>;
 
 /// What the viewer does. Make it with [`ViewOptions::new`], then change fields.
 pub struct ViewOptions {
@@ -81,11 +65,12 @@ pub struct ViewOptions {
     /// Makes the solver at start and on `b`.
     pub factory: SolverFactory,
     /// Backend asked for at start (default: cpu).
-    pub backend: Backend,
+    pub backend: BackendKind,
     /// Window size in pixels (default: 1280 x 720).
     pub size: (u32, u32),
     /// Starting camera, framed on the scene (default: [`View::Default`]).
     pub view: View,
+    /// How pictures are drawn (default: [`RenderOptions::default`]).
     pub render: RenderOptions,
     /// Wait for the display's refresh (default: true; false draws as fast as it can, for measuring).
     pub vsync: bool,
@@ -105,7 +90,7 @@ impl ViewOptions {
         Self {
             title: "tela".into(),
             factory,
-            backend: Backend::Cpu,
+            backend: BackendKind::Cpu,
             size: (1280, 720),
             view: View::Default,
             render: RenderOptions::default(),
@@ -125,6 +110,9 @@ pub struct ViewReport {
     pub adapter: String,
     /// Pictures drawn.
     pub frames_drawn: u64,
+    /// Pictures whose cloth was drawn straight from the GPU solver's position
+    /// buffer, nothing read back (the others read the positions on the CPU).
+    pub pictures_from_gpu_buffer: u64,
     /// Simulation frames stepped.
     pub sim_frames: u64,
     /// Wall-clock time from the first picture to the last, in s.
@@ -169,7 +157,7 @@ pub fn run(options: ViewOptions) -> Result<ViewReport, RenderError> {
     }
     let event_loop = builder.build().map_err(|e| RenderError::NoDisplay(e.to_string()))?;
     event_loop.set_control_flow(ControlFlow::Poll);
-    let mut app = App::new(options)?;
+    let mut app = App::new(options);
     event_loop.run_app(&mut app).map_err(|e| RenderError::NoDisplay(e.to_string()))?;
     if let Some(e) = app.error.take() {
         return Err(e);
@@ -218,11 +206,23 @@ struct Gfx {
     renderer: Renderer,
 }
 
+/// The window and the solver it shows: made together once the window exists,
+/// since the solver runs on the window's device.
+struct Live {
+    gfx: Gfx,
+    solver: Simulation,
+    backend: BackendKind,
+    mesh: ClothMesh,
+    /// CPU solvers' positions, as drawn.
+    positions: Vec<[f32; 3]>,
+}
+
 #[derive(Default)]
 struct Stats {
     started: Option<Instant>,
     last: Option<Instant>,
     frames_drawn: u64,
+    from_gpu_buffer: u64,
     sim_frames: u64,
     step_time: Duration,
     draw_time: Duration,
@@ -235,12 +235,10 @@ struct Stats {
 
 struct App {
     opts: ViewOptions,
-    solver: Simulation,
-    backend: Backend,
-    mesh: ClothMesh,
-    positions: Vec<[f32; 3]>,
-    gfx: Option<Gfx>,
+    live: Option<Live>,
     orbit: Orbit,
+    /// The collider that tab selects, shift + drag moves and `m` switches.
+    selected: usize,
     paused: bool,
     step_once: bool,
     modifiers: ModifiersState,
@@ -257,32 +255,25 @@ struct App {
 #[derive(Clone, Copy)]
 enum Drag {
     Orbit,
-    /// Moving the sphere in the plane through `point` facing the camera.
-    Sphere {
+    /// Moving collider `k` in the plane through `point` facing the camera;
+    /// `grab` is from where the cursor met that plane to the collider's reference point.
+    Collider {
+        k: usize,
         point: Vec3,
         normal: Vec3,
+        grab: Vec3,
     },
 }
 
 impl App {
-    fn new(mut opts: ViewOptions) -> Result<Self, RenderError> {
-        let backend = opts.backend;
-        let solver = (opts.factory)(backend)
-            .map_err(|e| RenderError::BadInput(format!("cannot make the {} solver: {e}", backend.name())))?;
-        let mesh = ClothMesh::from_fabric(solver.fabric());
-        let bounds = scene_bounds(solver.fabric(), solver.colliders());
-        let aspect = opts.size.0 as f32 / opts.size.1.max(1) as f32;
-        let orbit = Orbit::from_camera(&Camera::framing(opts.view, &bounds, aspect));
-        Ok(App {
+    fn new(opts: ViewOptions) -> Self {
+        App {
             // A run of `frames` frames must not wait for a key.
             paused: opts.start_paused && opts.frames.is_none(),
             opts,
-            solver,
-            backend,
-            mesh,
-            positions: Vec::new(),
-            gfx: None,
-            orbit,
+            live: None,
+            orbit: Orbit { target: Vec3::ZERO, distance: 1.0, azimuth: 0.0, elevation: 0.0 },
+            selected: 0,
             step_once: false,
             modifiers: ModifiersState::empty(),
             cursor: Vec2::ZERO,
@@ -293,7 +284,7 @@ impl App {
             screenshot_saved: None,
             screenshot_from_window: false,
             adapter: String::new(),
-        })
+        }
     }
 
     fn report(&self) -> ViewReport {
@@ -307,6 +298,7 @@ impl App {
         ViewReport {
             adapter: self.adapter.clone(),
             frames_drawn: s.frames_drawn,
+            pictures_from_gpu_buffer: s.from_gpu_buffer,
             sim_frames: s.sim_frames,
             wall_s,
             draw_fps: per(s.frames_drawn.saturating_sub(1)),
@@ -323,13 +315,14 @@ impl App {
         event_loop.exit();
     }
 
-    fn init_gfx(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RenderError> {
+    /// The window, its device, the renderer, then the first solver on that device.
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RenderError> {
         let (w, h) = self.opts.size;
         let attrs = Window::default_attributes().with_title(&self.opts.title).with_inner_size(PhysicalSize::new(w, h));
         let window = Arc::new(event_loop.create_window(attrs).map_err(|e| RenderError::NoDisplay(e.to_string()))?);
-        let instance = new_instance();
+        let instance = GpuContext::instance();
         let surface = instance.create_surface(window.clone()).map_err(|e| RenderError::Surface(e.to_string()))?;
-        let gpu = GpuContext::with_instance(instance, Some(&surface))?;
+        let gpu = GpuContext::for_surface(instance, &surface).map_err(RenderError::from_gpu)?;
         self.adapter = gpu.describe();
         let size = window.inner_size();
         let (w, h) = (size.width.max(1), size.height.max(1));
@@ -346,13 +339,38 @@ impl App {
         config.present_mode =
             if self.opts.vsync { wgpu::PresentMode::AutoVsync } else { wgpu::PresentMode::AutoNoVsync };
         surface.configure(&gpu.device, &config);
-        let renderer = Renderer::for_target(gpu, config.format, w, h, self.opts.render)?;
-        self.gfx = Some(Gfx { window, surface, config, renderer });
+        let backend = self.opts.backend;
+        let solver = (self.opts.factory)(backend, &gpu)
+            .map_err(|e| RenderError::BadInput(format!("cannot make the {backend} solver: {e}")))?;
+        let mut renderer = Renderer::for_target(gpu, config.format, w, h, self.opts.render)?;
+        let bounds = scene_bounds(solver.fabric(), solver.colliders());
+        renderer.set_stage(Some(bounds));
+        self.orbit = Orbit::from_camera(&Camera::framing(self.opts.view, &bounds, w as f32 / h as f32));
+        let mesh = ClothMesh::from_fabric(solver.fabric());
+        let gfx = Gfx { window, surface, config, renderer };
+        self.live = Some(Live { gfx, solver, backend, mesh, positions: Vec::new() });
         Ok(())
     }
 
     fn camera(&self) -> Camera {
         self.orbit.camera()
+    }
+
+    /// `"table (box, project), 1 of 2"`, or `"no colliders"`.
+    fn selected_label(&self) -> String {
+        let Some(live) = &self.live else { return String::new() };
+        let colliders = live.solver.colliders();
+        match colliders.get(self.selected) {
+            Some(c) => format!(
+                "{} ({}, {}), {} of {}",
+                c.name,
+                c.kind.name(),
+                c.contact.response.name(),
+                self.selected + 1,
+                colliders.len()
+            ),
+            None => "no colliders".into(),
+        }
     }
 
     fn update_title(&mut self, now: Instant) {
@@ -367,38 +385,40 @@ impl App {
         s.window_start = Some(now);
         s.window_drawn = s.frames_drawn;
         s.window_sim = s.sim_frames;
-        let info = self.solver.info();
-        let frame_s = self.solver.scene().solver.dt_s * self.solver.scene().substeps() as f64;
+        let (fps, sim_fps) = (s.fps, s.sim_fps);
+        let Some(live) = &self.live else { return };
+        let info = live.solver.info();
+        let frame_s = live.solver.scene().solver.dt_s * live.solver.scene().substeps() as f64;
         let title = format!(
-            "{} | {} {} | {} | frame {} | {:.1} fps | sim {:.1} frames/s ({:.3}x real time){}{}",
+            "{} | {} {} | frame {} | {:.1} fps | sim {:.1} frames/s ({:.3}x real time) | {}{}{}",
             self.opts.title,
             info.backend,
             info.precision.name(),
-            info.response.name(),
-            self.solver.frame(),
-            s.fps,
-            s.sim_fps,
-            s.sim_fps * frame_s,
+            live.solver.frame(),
+            fps,
+            sim_fps,
+            sim_fps * frame_s,
+            self.selected_label(),
             if self.paused { " | paused" } else { "" },
             self.message.as_deref().map(|m| format!(" | {m}")).unwrap_or_default(),
         );
-        if self.opts.print_stats && dt >= 0.5 {
+        if self.opts.print_stats {
             eprintln!("{title}");
         }
-        if let Some(g) = &self.gfx {
-            g.window.set_title(&title);
-        }
+        live.gfx.window.set_title(&title);
     }
 
-    /// Steps (unless paused) and draws one picture; returns the picture when a screenshot is due.
+    /// Steps (unless paused) and draws one picture; saves it when a screenshot is due.
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<(), RenderError> {
+        let camera = self.camera();
+        let Some(live) = self.live.as_mut() else { return Ok(()) };
         let now = Instant::now();
         self.stats.started.get_or_insert(now);
-        let done = self.opts.frames.is_some_and(|n| self.solver.frame() >= n);
+        let done = self.opts.frames.is_some_and(|n| live.solver.frame() >= n);
         if (!self.paused || self.step_once) && !done {
             self.step_once = false;
             let t = Instant::now();
-            match self.solver.step_frame() {
+            match live.solver.step_frame() {
                 Ok(()) => {
                     self.stats.sim_frames += 1;
                     self.stats.step_time += t.elapsed();
@@ -414,14 +434,24 @@ impl App {
             }
         }
         let t = Instant::now();
-        let pos = self.solver.positions()?;
-        self.positions.clear();
-        self.positions.extend(pos.iter().map(|p| p.map(|x| x as f32)));
-        let sphere = SphereShape::first_of(self.solver.colliders());
-        let camera = self.camera();
-        let last = self.opts.frames.is_some_and(|n| self.solver.frame() >= n);
+        // A GPU solver on this device is drawn from its buffer; any other solver's positions are read.
+        let device = &live.gfx.renderer.gpu().device;
+        let gpu_positions = (live.solver.backend().as_any().downcast_ref::<GpuBackend>())
+            .filter(|g| g.device() == device)
+            .map(|g| g.position_buffers().0.clone());
+        if gpu_positions.is_none() {
+            let pos = live.solver.positions()?;
+            live.positions.clear();
+            live.positions.extend(pos.iter().map(|p| p.map(|x| x as f32)));
+        }
+        let source = match &gpu_positions {
+            Some(buffer) => ClothSource::Buffer { buffer, layout: PositionLayout::VEC4 },
+            None => ClothSource::Positions(&live.positions),
+        };
+        let colliders = ColliderShape::all(live.solver.colliders());
+        let last = self.opts.frames.is_some_and(|n| live.solver.frame() >= n);
         let want_shot = last && self.opts.screenshot.is_some();
-        let Some(g) = self.gfx.as_mut() else { return Ok(()) };
+        let g = &mut live.gfx;
         let frame = match g.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
@@ -434,8 +464,7 @@ impl App {
             }
         };
         let view = frame.texture.create_view(&Default::default());
-        let mut encoder =
-            g.renderer.draw(&self.mesh, ClothSource::Positions(&self.positions), sphere, &camera, &view)?;
+        let mut encoder = g.renderer.draw(&live.mesh, source, &colliders, &camera, &view)?;
         let mut shot: Option<RgbaImage> = None;
         let copy = want_shot && g.config.usage.contains(wgpu::TextureUsages::COPY_SRC);
         let (w, h) = (g.config.width, g.config.height);
@@ -476,10 +505,12 @@ impl App {
         } else if want_shot {
             // The surface cannot be copied from: draw the same picture offscreen.
             let mut off = Renderer::headless_with(g.renderer.gpu().clone(), w, h, *g.renderer.options())?;
-            shot = Some(off.render_source(&self.mesh, ClothSource::Positions(&self.positions), sphere, &camera)?);
+            off.set_stage(g.renderer.stage());
+            shot = Some(off.render_source(&live.mesh, source, &colliders, &camera)?);
         }
         self.stats.draw_time += t.elapsed();
         self.stats.frames_drawn += 1;
+        self.stats.from_gpu_buffer += u64::from(gpu_positions.is_some());
         self.stats.last = Some(Instant::now());
         self.update_title(Instant::now());
         if let (Some(img), Some(path)) = (shot, self.opts.screenshot.clone()) {
@@ -493,28 +524,32 @@ impl App {
     }
 
     fn key(&mut self, key: &Key) {
+        let Some(live) = self.live.as_mut() else { return };
+        let count = live.solver.colliders().len();
         match key {
             Key::Named(NamedKey::Space) => self.paused = !self.paused,
+            Key::Named(NamedKey::Tab) => {
+                if count == 0 {
+                    self.message = Some("no colliders to select".into());
+                } else {
+                    let back = self.modifiers.shift_key();
+                    self.selected =
+                        if back { (self.selected + count - 1) % count } else { (self.selected + 1) % count };
+                    self.message = Some(format!("selected {}", self.selected_label()));
+                }
+            }
             Key::Character(c) => match c.as_str() {
                 "n" | "." => {
                     self.paused = true;
                     self.step_once = true;
                 }
                 "r" => {
-                    if let Err(e) = self.solver.reset() {
-                        self.message = Some(format!("reset failed: {e}"));
-                    }
-                    self.message = Some("reset".into());
+                    self.message = Some(match live.solver.reset() {
+                        Ok(()) => "reset".into(),
+                        Err(e) => format!("reset failed: {e}"),
+                    });
                 }
-                "m" => {
-                    let next = match self.solver.info().response {
-                        Response::Reflect => Response::RaySphere,
-                        Response::RaySphere => Response::Project,
-                        Response::Project => Response::Reflect,
-                    };
-                    self.solver.set_response_all(next);
-                    self.message = Some(format!("response: {}", next.name()));
-                }
+                "m" => self.cycle_response(),
                 "b" => self.switch_backend(),
                 "?" | "h" => println!("{KEY_HELP}"),
                 "1" | "2" | "3" | "4" | "5" | "0" => {
@@ -526,8 +561,8 @@ impl App {
                         "5" => View::Below,
                         _ => View::Default,
                     };
-                    let bounds = scene_bounds(self.solver.fabric(), self.solver.colliders());
-                    let aspect = self.gfx.as_ref().map_or(16.0 / 9.0, |g| g.renderer.aspect());
+                    let bounds = scene_bounds(live.solver.fabric(), live.solver.colliders());
+                    let aspect = live.gfx.renderer.aspect();
                     self.orbit = Orbit::from_camera(&Camera::framing(view, &bounds, aspect));
                 }
                 _ => {}
@@ -536,27 +571,46 @@ impl App {
         }
     }
 
+    /// The selected collider's next response: reflect -> ray-sphere (spheres only) -> project -> reflect.
+    fn cycle_response(&mut self) {
+        let Some(live) = self.live.as_mut() else { return };
+        let k = self.selected;
+        let Some(c) = live.solver.colliders().get(k) else {
+            self.message = Some("no colliders".into());
+            return;
+        };
+        let next = next_response(c.kind, c.contact.response);
+        let name = c.name.clone();
+        self.message = Some(match live.solver.set_response(k, next) {
+            Ok(()) => format!("{name}: response {}", next.name()),
+            Err(e) => e,
+        });
+    }
+
     fn switch_backend(&mut self) {
-        let next = self.backend.other();
-        let response = self.solver.info().response;
-        match (self.opts.factory)(next) {
+        let Some(live) = self.live.as_mut() else { return };
+        let next = live.backend.other();
+        let responses: Vec<Response> = live.solver.colliders().iter().map(|c| c.contact.response).collect();
+        match (self.opts.factory)(next, live.gfx.renderer.gpu()) {
             Ok(mut s) => {
-                s.set_response_all(response);
-                self.mesh = ClothMesh::from_fabric(s.fabric());
-                self.solver = s;
-                self.backend = next;
-                self.message = Some(format!("backend: {} (restarted at frame 0)", next.name()));
+                for (k, r) in responses.into_iter().enumerate() {
+                    let _ = s.set_response(k, r);
+                }
+                live.mesh = ClothMesh::from_fabric(s.fabric());
+                live.solver = s;
+                live.backend = next;
+                self.message = Some(format!("backend: {next} (restarted at frame 0)"));
             }
             Err(e) => {
-                eprintln!("tela view: cannot switch to the {} solver: {e}", next.name());
-                self.message = Some(format!("no {} solver: {e}", next.name()));
+                eprintln!("tela view: cannot switch to the {next} solver: {e}");
+                self.message = Some(format!("no {next} solver: {e}"));
             }
         }
     }
 
     /// The point where the cursor's ray meets the plane through `point` with `normal`.
     fn cursor_on_plane(&self, point: Vec3, normal: Vec3) -> Option<Vec3> {
-        let g = self.gfx.as_ref()?;
+        let g = &self.live.as_ref()?.gfx;
         let (w, h) = g.renderer.size();
         let ndc = Vec2::new(2.0 * self.cursor.x / w as f32 - 1.0, 1.0 - 2.0 * self.cursor.y / h as f32);
         let inv = self.camera().view_proj(g.renderer.aspect()).inverse();
@@ -571,12 +625,36 @@ impl App {
         let t = (point - a).dot(normal) / den;
         (t > 0.0).then(|| a + t * d)
     }
+
+    /// What a left press starts: moving the selected collider with shift, else orbiting.
+    fn press(&mut self) -> Drag {
+        let reference = self.live.as_ref().and_then(|l| l.solver.colliders().get(self.selected)).map(|c| c.pose().t());
+        match reference {
+            Some(p) if self.modifiers.shift_key() => {
+                let c = self.camera();
+                let (point, normal) = (p.as_vec3(), (c.target - c.eye).normalize());
+                let grab = self.cursor_on_plane(point, normal).map_or(Vec3::ZERO, |hit| point - hit);
+                Drag::Collider { k: self.selected, point, normal, grab }
+            }
+            _ => Drag::Orbit,
+        }
+    }
+}
+
+/// What `m` switches a collider of `kind` to from `r`: reflect -> ray-sphere
+/// (spheres only: it is the paper's sphere method) -> project -> reflect.
+fn next_response(kind: ShapeKind, r: Response) -> Response {
+    match r {
+        Response::Reflect if kind == ShapeKind::Sphere => Response::RaySphere,
+        Response::Reflect | Response::RaySphere => Response::Project,
+        Response::Project => Response::Reflect,
+    }
 }
 
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
-        if self.gfx.is_none() {
-            if let Err(e) = self.init_gfx(event_loop) {
+        if self.live.is_none() {
+            if let Err(e) = self.init(event_loop) {
                 self.fail(event_loop, e);
             }
         }
@@ -586,7 +664,7 @@ impl ApplicationHandler for App {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => {
-                if let Some(g) = self.gfx.as_mut() {
+                if let Some(g) = self.live.as_mut().map(|l| &mut l.gfx) {
                     if size.width > 0 && size.height > 0 {
                         g.config.width = size.width;
                         g.config.height = size.height;
@@ -618,9 +696,11 @@ impl ApplicationHandler for App {
                         self.orbit.elevation =
                             (self.orbit.elevation + delta.y * 0.008).clamp(-MAX_ELEVATION, MAX_ELEVATION);
                     }
-                    Some(Drag::Sphere { point, normal }) => {
+                    Some(Drag::Collider { k, point, normal, grab }) => {
                         if let Some(hit) = self.cursor_on_plane(point, normal) {
-                            self.solver.set_collider_position(0, hit.as_dvec3().to_array());
+                            if let Some(live) = self.live.as_mut() {
+                                live.solver.set_collider_position(k, (hit + grab).as_dvec3().to_array());
+                            }
                         }
                     }
                     None => {}
@@ -629,16 +709,7 @@ impl ApplicationHandler for App {
             WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
                 self.dragging = match state {
                     ElementState::Released => None,
-                    ElementState::Pressed => match self.solver.colliders().first() {
-                        Some(s) if self.modifiers.shift_key() => {
-                            let c = self.camera();
-                            Some(Drag::Sphere {
-                                point: glam::DVec3::from(s.pose().translation).as_vec3(),
-                                normal: (c.target - c.eye).normalize(),
-                            })
-                        }
-                        _ => Some(Drag::Orbit),
-                    },
+                    ElementState::Pressed => Some(self.press()),
                 };
             }
             WindowEvent::MouseWheel { delta, .. } => {
@@ -653,8 +724,31 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(g) = &self.gfx {
-            g.window.request_redraw();
+        if let Some(live) = &self.live {
+            live.gfx.window.request_redraw();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn m_cycles_every_response_a_shape_takes() {
+        let cycle = |kind| {
+            let mut r = Response::Reflect;
+            let mut seen = vec![r];
+            for _ in 0..3 {
+                r = next_response(kind, r);
+                seen.push(r);
+            }
+            seen
+        };
+        use Response::*;
+        assert_eq!(cycle(ShapeKind::Sphere), [Reflect, RaySphere, Project, Reflect]);
+        for kind in [ShapeKind::Capsule, ShapeKind::Plane, ShapeKind::Box] {
+            assert_eq!(cycle(kind), [Reflect, Project, Reflect, Project], "{kind:?}");
         }
     }
 }

@@ -160,7 +160,7 @@ fn position_buffer_on_the_device_draws_like_uploaded_positions() {
         .render_source(
             &snap.mesh,
             ClothSource::Buffer { buffer: &buffer, layout: PositionLayout::VEC4 },
-            snap.sphere,
+            &snap.colliders,
             &cam,
         )
         .unwrap();
@@ -173,7 +173,7 @@ fn position_buffer_on_the_device_draws_like_uploaded_positions() {
         mapped_at_creation: false,
     });
     let e = r
-        .render_source(&snap.mesh, ClothSource::Buffer { buffer: &small, layout: PositionLayout::VEC4 }, None, &cam)
+        .render_source(&snap.mesh, ClothSource::Buffer { buffer: &small, layout: PositionLayout::VEC4 }, &[], &cam)
         .unwrap_err();
     assert!(e.to_string().contains("cannot hold"), "{e}");
 }
@@ -190,7 +190,7 @@ fn checker_shows_on_the_cloth_and_can_be_switched_off() {
     let plain = r.render(&snap, &cam).unwrap();
     // Pixel by pixel, in linear light: the checker darkens half the cloth by
     // `checker_darkening` (0.3, so to 0.7) and leaves the other half as it is.
-    let lin = |c: u8| tela_render::renderer::srgb_to_linear(c);
+    let lin = |c: u8| tela_render::srgb_to_linear(c);
     let (mut dark, mut light, mut cloth) = (0, 0, 0);
     for (c, p) in checked.pixels().zip(plain.pixels()) {
         if classify(p) != Class::Front {

@@ -1,8 +1,7 @@
 //! Every WGSL module parses and validates with naga on the CPU alone, and each
 //! uniform/storage struct has the byte size of its `#[repr(C)]` Rust mirror.
 
-use tela_render::renderer::shaders;
-use tela_render::uniforms::WGSL_SIZES;
+use tela_render::{shaders, WGSL_SIZES};
 
 fn validate(name: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));

@@ -4,40 +4,9 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
-
 use common::*;
-use tela_render::view::{self, Backend, ViewOptions};
-
-/// An Xvfb server on a free display, stopped when dropped.
-struct Xvfb {
-    child: Child,
-    display: String,
-}
-
-impl Xvfb {
-    fn start() -> Xvfb {
-        let mut child = Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "800x600x24", "-nolisten", "tcp"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap_or_else(|e| panic!("cannot start Xvfb ({e})\n  fix: apt-get install xvfb"));
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("Xvfb prints its display number");
-        let n = line.trim();
-        assert!(!n.is_empty(), "Xvfb did not report a display");
-        Xvfb { child, display: format!(":{n}") }
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use tela::BackendKind;
+use tela_render::ViewOptions;
 
 #[test]
 fn viewer_runs_60_frames_under_xvfb_and_its_screenshot_shows_the_cloth() {
@@ -48,9 +17,9 @@ fn viewer_runs_60_frames_under_xvfb_and_its_screenshot_shows_the_cloth() {
     let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer-60.png");
     let _ = std::fs::remove_file(&shot);
     let scene = quick_paper_static();
-    let factory: tela_render::SolverFactory = Box::new(move |b| match b {
-        Backend::Cpu => Ok(tela::Simulation::cpu(&scene, tela::Precision::F64)),
-        Backend::Gpu => Err("no GPU solver in this test".into()),
+    let factory: tela_render::SolverFactory = Box::new(move |b, _| match b {
+        BackendKind::Cpu => Ok(tela::Simulation::cpu(&scene, tela::Precision::F64)),
+        BackendKind::Gpu => Err("no GPU solver in this test".into()),
     });
     let mut opts = ViewOptions::new(factory);
     opts.title = "paper-static (test)".into();
@@ -58,10 +27,11 @@ fn viewer_runs_60_frames_under_xvfb_and_its_screenshot_shows_the_cloth() {
     opts.vsync = false;
     opts.frames = Some(60);
     opts.screenshot = Some(shot.clone());
-    let report = view::run(opts).unwrap_or_else(|e| panic!("{e}"));
+    let report = tela_render::run_viewer(opts).unwrap_or_else(|e| panic!("{e}"));
     eprintln!("{report:?}");
     assert_eq!(report.sim_frames, 60);
     assert!(report.frames_drawn >= 60);
+    assert_eq!(report.pictures_from_gpu_buffer, 0, "a CPU solver's positions are read, not drawn from a GPU buffer");
     assert_eq!(report.screenshot.as_deref(), Some(shot.as_path()));
     assert!(
         report.screenshot_from_window,

@@ -18,6 +18,7 @@
 #![warn(missing_docs)]
 
 mod backend_kind;
+mod checkpoint;
 mod collide;
 mod colliders;
 mod cpu;
@@ -32,13 +33,15 @@ mod simulation;
 mod stability;
 
 pub use backend_kind::BackendKind;
+pub use checkpoint::{Checkpoint, CheckpointError, CheckpointSettings, CHECKPOINT_FILE, CHECKPOINT_FORMAT};
 pub use collide::{radius_offset, ray_sphere_entry, reflect_velocity, respond, Contact};
 pub use colliders::{
     collider_offset, euler_xyz_deg, project, scene_colliders, Collider, ColliderAt, ColliderFrame, ColliderState,
     ContactModel, Pose,
 };
 pub use cpu::{
-    cpu_backend, cpu_backend_with, cpu_name, flushes_subnormals, CpuBackend, CpuOptions, SimdLevel, PARALLEL_POINTS,
+    cpu_backend, cpu_backend_with, cpu_name, flush_subnormals_on_this_thread, flushes_subnormals, CpuBackend,
+    CpuOptions, Phase, SimdLevel, PARALLEL_POINTS,
 };
 pub use error::{SceneError, SolverError};
 pub use export::{vertex_normals, write_obj};

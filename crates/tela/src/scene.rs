@@ -6,27 +6,27 @@
 //! | key | unit | default | meaning |
 //! |---|---|---|---|
 //! | `name` | - | file stem | scene name, used in reports |
-//! | `cloth.nx`, `cloth.ny` | points | 32, 32 | grid resolution along the cloth's two axes (at least 2 points in all) |
+//! | `cloth.nx`, `cloth.ny` | points | 32, 32 | grid resolution along the cloth's two axes (at least 2 points in all, at most 16,777,216 = 4096 x 4096, and within the machine's memory: see below) |
 //! | `cloth.width_m`, `cloth.height_m` | m | 1.0, 1.0 | cloth extent along its first and second axis |
 //! | `cloth.mass_kg` | kg | 512.0 | total mass, split evenly over the points |
 //! | `cloth.plane` | - | `"xz"` | `"xz"`: horizontal, i along +x, j along +z; `"xy"`: vertical, i along +x, j along -y |
 //! | `cloth.origin_m` | m | [-0.5, 1.0, -0.5] | position of grid point (0, 0) |
-//! | `cloth.pins` | grid index | [] | pinned points as `[i, j]`; negative counts from the end (`-1` = last) |
+//! | `cloth.pins` | grid index | [] | pinned points as `[i, j]`; negative counts from the end (`-1` = last); at most one per grid point |
 //! | `cloth.rest_length_scale` | - | 1.0 | spring rest lengths as a multiple of the starting spacing (< 1: starts stretched) |
 //! | `springs.<type>.enabled` | - | structural, shear: true; bend: false | whether that spring type exists |
 //! | `springs.<type>.k_n_per_m` | N/m | 35000.0 | stiffness `k` |
 //! | `springs.<type>.c_ns_per_m` | N s/m | 100.0 | damping `c` along the spring axis |
 //! | `solver.integrator` | - | `"rk4"` | `"rk4"`, `"symplectic-euler"` or `"verlet"` |
 //! | `solver.dt_s` | s | 5e-6 | time step |
-//! | `solver.substeps` | steps | 400 | steps per frame |
-//! | `solver.frames` | frames | 800 | frames a run makes unless told otherwise |
+//! | `solver.substeps` | steps | 400 | steps per frame (1 to 10,000,000) |
+//! | `solver.frames` | frames | 800 | frames a run makes unless told otherwise (1 to 1,000,000,000) |
 //! | `solver.gravity_m_s2` | m/s^2 | [0, -9.80665, 0] | gravity |
 //! | `collision.response` | - | `"ray-sphere"` | the `[sphere]`'s response: `"reflect"` (paper method 1), `"ray-sphere"` (method 2) or `"project"` |
 //! | `collision.radius_offset` | - | true | grow the `[sphere]`'s collision radius by `o = sqrt(r^2 + l^2/2) - r` |
 //! | `sphere.center_m` | m | [0, 0.5, 0] | sphere centre at frame 0 |
 //! | `sphere.radius_m` | m | 0.3 | true radius `r` |
 //! | `sphere.motion` | - | `{ kind = "static" }` | see `collider.motion` |
-//! | `collider` | - | [] | `[[collider]]` tables, any number: the colliders besides `[sphere]` |
+//! | `collider` | - | [] | `[[collider]]` tables: the colliders besides `[sphere]`; at most 4096 colliders in all |
 //! | `collider.shape` | - | required | `"sphere"`, `"capsule"`, `"plane"` or `"box"` |
 //! | `collider.name` | - | `collider[k]` | name in reports |
 //! | `collider.center_m` | m | required | sphere: centre; box: centre |
@@ -45,7 +45,7 @@
 //! | `*.motion.target_m` | m | [0, 0.5, -0.5] | lerp: where the reference point (centre, capsule midpoint, plane point) goes |
 //! | `*.motion.factor` | 1/frame | 0.003 | lerp: per-frame factor toward the target |
 //! | `*.motion.switch_within_m` | m | 0.01 | lerp: the target swaps ends once the reference point is this close |
-//! | `*.motion.times_s` | s | required | keyframes: key times, strictly increasing |
+//! | `*.motion.times_s` | s | required | keyframes: key times, strictly increasing; at most 1,000,000 keys |
 //! | `*.motion.positions_m` | m | required | keyframes: translation of the shape as defined, one per key |
 //! | `*.motion.rotations_deg` | deg | none | keyframes (capsule, box): Euler XYZ rotation about the reference point, one per key |
 //! | `*.motion.loop` | - | false | keyframes: repeat from the first key after the last |
@@ -55,6 +55,14 @@
 //! its true pose. A scene without `[sphere]` and `[[collider]]` has no
 //! collider. Unknown keys are an error, and so is a key that the collider's
 //! shape does not use.
+//!
+//! Memory: before anything is allocated, validation estimates what the scene
+//! needs, about 700 B a point (f64 state with its low parts, the integrator's
+//! stage buffers and sums, springs, metrics scratch: 1024 x 1024 points with
+//! every spring type measured 650 B a point), 1 B per point per collider (the
+//! GPU's per-collider metrics partials) and 48 B a key, and refuses a scene
+//! that needs more than the machine has (its physical memory, or the cgroup's
+//! limit where one is set), saying how much it needs and which count makes it.
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -600,19 +608,36 @@ impl Scene {
             "must be at least 1",
             "set cloth.ny to the number of points along the second axis, e.g. 32",
         )?;
+        // In i128: a product of two i64 cannot overflow it.
+        let points = c.nx as i128 * c.ny as i128;
+        if points > MAX_POINTS as i128 {
+            return Err(Invalid {
+                key: "cloth.nx * cloth.ny".into(),
+                problem: format!(
+                    "cloth.nx = {} and cloth.ny = {} make {points} points, more than the most a cloth may have \
+                     ({MAX_POINTS} = 4096 x 4096); they would need about {} of memory ({BYTES_PER_POINT} B a point){}",
+                    c.nx,
+                    c.ny,
+                    bytes_text(points as f64 * BYTES_PER_POINT as f64),
+                    machine_memory()
+                        .map_or(String::new(), |m| format!(" and this machine has {}", bytes_text(m as f64)))
+                ),
+                fix: "use a smaller grid, e.g. cloth.nx = cloth.ny = 256".into(),
+            });
+        }
         check(
-            c.nx * c.ny >= 2,
+            points >= 2,
             "cloth.nx * cloth.ny",
-            c.nx * c.ny,
+            points,
             "is fewer than 2 points",
             "give the cloth at least two points",
         )?;
         check(
-            c.nx * c.ny <= 16_777_216,
-            "cloth.nx * cloth.ny",
-            c.nx * c.ny,
-            "is more than 4096 x 4096 points",
-            "use a smaller grid",
+            c.pins.len() as i128 <= points,
+            "cloth.pins",
+            format!("{} pins", c.pins.len()),
+            &format!("are more than the cloth's {points} points"),
+            "list each pinned point once",
         )?;
         positive("cloth.width_m", c.width_m, "give the cloth's extent in metres, e.g. 1.0")?;
         positive("cloth.height_m", c.height_m, "give the cloth's extent in metres, e.g. 1.0")?;
@@ -664,23 +689,74 @@ impl Scene {
             "use a time step well below the stable estimate `tela info` prints",
         )?;
         check(
-            s.substeps >= 1,
+            (1..=MAX_SUBSTEPS).contains(&s.substeps),
             "solver.substeps",
             s.substeps,
-            "must be at least 1",
+            &format!("must lie in 1..={MAX_SUBSTEPS}"),
             "set the steps per frame, e.g. 400",
         )?;
-        check(s.frames >= 1, "solver.frames", s.frames, "must be at least 1", "set the default frame count, e.g. 800")?;
+        check(
+            (1..=MAX_FRAMES).contains(&s.frames),
+            "solver.frames",
+            s.frames,
+            &format!("must lie in 1..={MAX_FRAMES}"),
+            "set the default frame count, e.g. 800",
+        )?;
         finite3("solver.gravity_m_s2", s.gravity_m_s2)?;
         if let Some(sp) = &self.sphere {
             finite3("sphere.center_m", sp.center_m)?;
             positive("sphere.radius_m", sp.radius_m, "give the sphere's radius in metres, e.g. 0.3")?;
             validate_motion("sphere.motion", &sp.motion, ShapeKind::Sphere)?;
         }
+        let colliders = self.colliders.len() + usize::from(self.sphere.is_some());
+        check(
+            colliders <= MAX_COLLIDERS,
+            "collider",
+            format!("{colliders} colliders"),
+            &format!("are more than the most a scene may have ({MAX_COLLIDERS})"),
+            "merge or drop colliders",
+        )?;
         for (k, c) in self.colliders.iter().enumerate() {
             validate_collider(&format!("collider[{k}]"), c)?;
         }
-        Ok(())
+        match machine_memory() {
+            Some(have) => self.check_memory(have),
+            None => Ok(()),
+        }
+    }
+
+    /// Refuses the scene if it needs more than `have` bytes (see the module
+    /// docs), naming the count that makes most of it.
+    fn check_memory(&self, have: u64) -> Result<(), Invalid> {
+        let points = self.cloth.nx as f64 * self.cloth.ny as f64;
+        let motions = self.sphere.iter().map(|s| &s.motion).chain(self.colliders.iter().map(|c| &c.motion));
+        let keys: f64 = motions
+            .map(|m| match m {
+                Motion::Keyframes { times_s, .. } => times_s.len() as f64,
+                _ => 0.0,
+            })
+            .sum();
+        let colliders = (self.colliders.len() + usize::from(self.sphere.is_some())) as f64;
+        let parts = [
+            ("cloth.nx * cloth.ny", points * BYTES_PER_POINT as f64, format!("{points} points x {BYTES_PER_POINT} B")),
+            ("collider", colliders * points, format!("{colliders} colliders x {points} points x 1 B")),
+            ("collider[k].motion.times_s", keys * BYTES_PER_KEY as f64, format!("{keys} keys x {BYTES_PER_KEY} B")),
+        ];
+        let need: f64 = parts.iter().map(|p| p.1).sum();
+        if need <= have as f64 {
+            return Ok(());
+        }
+        let (key, _, _) = parts.iter().max_by(|a, b| a.1.total_cmp(&b.1)).expect("three parts");
+        Err(Invalid {
+            key: key.to_string(),
+            problem: format!(
+                "the scene would need about {} of memory ({}) and this machine has {}",
+                bytes_text(need),
+                parts.iter().filter(|p| p.1 > 0.0).map(|p| p.2.as_str()).collect::<Vec<_>>().join(" + "),
+                bytes_text(have as f64)
+            ),
+            fix: format!("make `{key}` smaller"),
+        })
     }
 
     /// Every collider with its name: the original format's `[sphere]` (with
@@ -814,6 +890,45 @@ fn validate_collider(key: &str, c: &ColliderParams) -> Result<(), Invalid> {
     validate_motion(&format!("{key}.motion"), &c.motion, c.shape)
 }
 
+/// Most points a cloth may have (4096 x 4096).
+const MAX_POINTS: i64 = 16_777_216;
+/// Most colliders, `[sphere]` included.
+const MAX_COLLIDERS: usize = 4096;
+/// Most keys of one keyframed motion.
+const MAX_KEYS: usize = 1_000_000;
+/// Most steps per frame.
+const MAX_SUBSTEPS: i64 = 10_000_000;
+/// Most frames a run makes by default.
+const MAX_FRAMES: i64 = 1_000_000_000;
+/// Memory a point needs, rounded up from 650 B measured (see the module docs).
+const BYTES_PER_POINT: u64 = 700;
+/// Memory a key needs: its time, translation and rotation, as parsed and as poses.
+const BYTES_PER_KEY: u64 = 48;
+
+/// The machine's memory in bytes: physical memory, or the cgroup's limit if lower.
+fn machine_memory() -> Option<u64> {
+    static MEMORY: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    *MEMORY.get_or_init(|| {
+        let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("MemTotal:"))?;
+            line.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kib| kib * 1024)
+        });
+        let limit =
+            std::fs::read_to_string("/sys/fs/cgroup/memory.max").ok().and_then(|s| s.trim().parse::<u64>().ok());
+        match (total, limit) {
+            (Some(t), Some(l)) => Some(t.min(l)),
+            (t, l) => t.or(l),
+        }
+    })
+}
+
+/// Bytes in words, e.g. `7.0 TB`.
+fn bytes_text(b: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB", "ZB", "YB"];
+    let k = ((b.max(1.0).log10() / 3.0).floor() as usize).min(units.len() - 1);
+    format!("{:.1} {}", b / 1000f64.powi(k as i32), units[k])
+}
+
 fn validate_motion(key: &str, m: &Motion, shape: ShapeKind) -> Result<(), Invalid> {
     match m {
         Motion::Static => Ok(()),
@@ -839,6 +954,13 @@ fn validate_motion(key: &str, m: &Motion, shape: ShapeKind) -> Result<(), Invali
                 "[]",
                 "is empty",
                 "give at least one key time in seconds, e.g. [0.0, 1.0]",
+            )?;
+            check(
+                times_s.len() <= MAX_KEYS,
+                &format!("{key}.times_s"),
+                format!("{} keys", times_s.len()),
+                &format!("are more than the most a motion may have ({MAX_KEYS})"),
+                "sample the motion more coarsely",
             )?;
             for (k, t) in times_s.iter().enumerate() {
                 check(t.is_finite(), &format!("{key}.times_s[{k}]"), t, "is not finite", "give times in seconds")?;
@@ -965,6 +1087,47 @@ mod tests {
             let msg = e.to_string();
             assert!(msg.contains(key) && msg.contains("bad.toml") && msg.contains("fix"), "{msg}");
         }
+    }
+
+    #[test]
+    fn counts_past_their_maximum_are_refused_before_any_allocation() {
+        for (text, key, words) in [
+            ("[cloth]\nnx = 100000\nny = 100000\n", "cloth.nx * cloth.ny", "cloth.nx = 100000 and cloth.ny = 100000"),
+            // 2^32 x 2^32 wraps to 0 in i64: refused as too many, not too few.
+            ("[cloth]\nnx = 4294967296\nny = 4294967296\n", "cloth.nx * cloth.ny", "4096 x 4096"),
+            ("[solver]\nsubsteps = 4294967297\n", "solver.substeps", "10000000"),
+            ("[solver]\nframes = 10000000000\n", "solver.frames", "1000000000"),
+            ("[cloth]\nnx = 2\nny = 1\npins = [[0, 0], [1, 0], [0, 0]]\n", "cloth.pins", "3 pins"),
+        ] {
+            let msg = Scene::parse(text, "big.toml", "big").unwrap_err().to_string();
+            assert!(msg.contains(key) && msg.contains(words) && msg.contains("fix"), "{msg}");
+        }
+        let msg = Scene::parse("[cloth]\nnx = 100000\nny = 100000\n", "big.toml", "big").unwrap_err().to_string();
+        assert!(msg.contains("7.0 TB") && msg.contains("700 B a point"), "{msg}");
+        let planes = "[[collider]]\nshape = \"plane\"\npoint_m = [0, 0, 0]\nnormal = [0, 1, 0]\n".repeat(4096);
+        let msg = Scene::parse(&format!("[sphere]\n{planes}"), "many.toml", "many").unwrap_err().to_string();
+        assert!(msg.contains("`collider`") && msg.contains("4097 colliders"), "{msg}");
+        assert!(Scene::parse(&planes, "many.toml", "many").is_ok(), "4096 colliders are allowed");
+    }
+
+    #[test]
+    fn a_scene_needing_more_memory_than_the_machine_has_says_how_much_and_why() {
+        let s = Scene::load("paper-static").unwrap();
+        // 1024 points x 700 B + 1 collider x 1024 points x 1 B = 717,824 B.
+        assert!(s.check_memory(717_824).is_ok());
+        let e = s.check_memory(717_823).unwrap_err();
+        assert_eq!(e.key, "cloth.nx * cloth.ny");
+        assert!(e.problem.contains("717.8 kB") && e.problem.contains("1024 points x 700 B"), "{}", e.problem);
+        // Keys can be what makes most of it.
+        let mut k = s.clone();
+        let times: Vec<f64> = (0..20_000).map(|t| t as f64).collect();
+        k.sphere.as_mut().unwrap().motion = Motion::Keyframes {
+            positions_m: vec![[0.0; 3]; times.len()],
+            times_s: times,
+            rotations_deg: None,
+            looping: false,
+        };
+        assert_eq!(k.check_memory(1_000_000).unwrap_err().key, "collider[k].motion.times_s");
     }
 
     #[test]

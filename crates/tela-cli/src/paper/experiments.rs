@@ -12,8 +12,7 @@
 use indicatif::ProgressBar;
 
 use tela::estimate_stability as estimate;
-use tela::radius_offset;
-use tela::{Fabric, Response, Scene, StabilityEstimate};
+use tela::{scene_colliders, Fabric, Response, Scene, StabilityEstimate};
 
 use super::settings::{Settings, Windows};
 use super::simulate::{time_windows, trace, Timing, Trace, Worst};
@@ -221,7 +220,7 @@ pub fn dt_sweep(ctx: &Ctx, exp1: &Comparison) -> Result<Sweep, Failure> {
     let frame_time_s = base.solver.dt_s * base.solver.substeps as f64;
     let stable = estimate(&base, base.solver.integrator);
     let fabric = Fabric::from_scene(&base);
-    let offset_m = base.sphere.as_ref().map_or(0.0, |s| radius_offset(s.radius_m, fabric.structural_rest_m()));
+    let offset_m = scene_colliders(&base, fabric.structural_rest_m()).first().map_or(0.0, |c| c.contact.offset);
     let frames = ctx.settings.static_run_frames();
     let mut substeps: Vec<u32> = ctx.settings.sweep_substeps.clone();
     substeps.sort_unstable_by(|a, b| b.cmp(a));

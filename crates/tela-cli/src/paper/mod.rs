@@ -23,6 +23,8 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use tela::BackendKind;
+
 use crate::backend::Backend;
 use crate::run::progress;
 use crate::{io_failure, Failure};
@@ -45,28 +47,29 @@ pub struct PaperArgs {
 /// What `--backend` asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Backends {
-    Cpu,
-    Gpu,
+    /// Every experiment on this backend.
+    One(BackendKind),
+    /// The CPU backend, plus experiment 4: CPU vs GPU.
     Both,
 }
 
 impl Backends {
     fn parse(s: &str) -> Result<Backends, Failure> {
         match s {
-            "cpu" => Ok(Backends::Cpu),
-            "gpu" => Ok(Backends::Gpu),
             "both" => Ok(Backends::Both),
-            _ => Err(Failure::Input(format!(
-                "--backend {s}: unknown backend\n  fix: use cpu (all experiments on the CPU solver), gpu (on the GPU \
-                 solver) or both (the CPU solver, plus experiment 4: CPU vs GPU)"
-            ))),
+            _ => s.parse().map(Backends::One).map_err(|_| {
+                Failure::Input(format!(
+                    "--backend {s}: unknown backend\n  fix: use cpu (all experiments on the CPU solver), gpu (on the \
+                     GPU solver) or both (the CPU solver, plus experiment 4: CPU vs GPU)"
+                ))
+            }),
         }
     }
     /// The solver of experiments 1, 2, 3, 5 and 6.
     fn main(self) -> Backend {
         match self {
-            Backends::Gpu => Backend::Gpu,
-            Backends::Cpu | Backends::Both => Backend::Cpu,
+            Backends::One(kind) => Backend(kind),
+            Backends::Both => Backend::Cpu,
         }
     }
 }
@@ -137,8 +140,21 @@ impl Staging {
 pub fn paper(args: PaperArgs) -> Result<(), Failure> {
     let backends = Backends::parse(&args.backend)?;
     let settings = if args.quick { Settings::quick() } else { Settings::full() };
+    crate::interrupt::install();
     let staging = Staging::open(&args.out)?;
     let result = run_all(&args, backends, &settings, &staging.tmp);
+    if result.is_err() && crate::interrupt::requested() {
+        // Stopped at a frame's end: --out is as it was, and the half-made report goes.
+        let _ = std::fs::remove_dir_all(&staging.tmp);
+        crate::interrupt::exit(&format!(
+            "paper: interrupted; {} is as it was (no report was written)\n  resume: the experiments keep no \
+             checkpoint, so run `tela paper --out {}{} --backend {}` again to start them over",
+            args.out.display(),
+            args.out.display(),
+            if args.quick { " --quick" } else { "" },
+            args.backend
+        ));
+    }
     match result {
         Ok(()) => {
             staging.commit()?;
@@ -161,7 +177,7 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
     let started = Instant::now();
     let started_utc = report::now_utc();
     let adapter = Adapter::query();
-    if backends == Backends::Gpu {
+    if backends == Backends::One(BackendKind::Gpu) {
         if let Adapter::Missing(why) = &adapter {
             return Err(Failure::Run(format!("--backend gpu: {why}")));
         }
@@ -173,7 +189,7 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
         + 2 * settings.fps.total_frames()
         + gpu_frames
         + experiments::sweep_frames(settings);
-    if backends == Backends::Gpu && adapter.is_cpu_device() {
+    if backends == Backends::One(BackendKind::Gpu) && adapter.is_cpu_device() {
         eprintln!(
             "paper: warning: --backend gpu on a CPU device runs every experiment's {total} frames through software \
              Vulkan, far slower than the CPU solver\n  fix: use --backend both (the CPU solver, plus the GPU in \
@@ -200,8 +216,10 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
     let t = Instant::now();
     let gpu = match backends {
         Backends::Both => experiments::gpu_vs_cpu(&ctx, &adapter, &fps)?,
-        Backends::Cpu => GpuVsCpu::Skipped("not requested: --backend cpu (run with --backend both)".into()),
-        Backends::Gpu => GpuVsCpu::Skipped(
+        Backends::One(BackendKind::Cpu) => {
+            GpuVsCpu::Skipped("not requested: --backend cpu (run with --backend both)".into())
+        }
+        Backends::One(BackendKind::Gpu) => GpuVsCpu::Skipped(
             "not requested: --backend gpu runs every experiment on the GPU (run with --backend both to compare)".into(),
         ),
     };

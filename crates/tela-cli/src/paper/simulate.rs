@@ -132,6 +132,9 @@ pub fn trace(
             snapshots.push((m.frame, Snapshot::from_fabric(s.fabric(), &pos, s.colliders())));
         }
         bar.inc(1);
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::stop());
+        }
         Ok(())
     });
     let wall_s = started.elapsed().as_secs_f64();
@@ -204,6 +207,9 @@ pub fn time_windows(
                 start = Instant::now();
             }
             bar.inc(1);
+            if crate::interrupt::requested() {
+                return Err(crate::interrupt::stop());
+            }
             Ok(())
         })?;
         window_s.push(times);

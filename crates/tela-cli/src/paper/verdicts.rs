@@ -226,9 +226,10 @@ fn reflect_static_paper_dt(exp1: &Comparison) -> Verdict {
     }
 }
 
+/// The radius offset the trace's sphere ran with (0 where the scene switched it off).
 fn offset_of(t: &Trace) -> f64 {
     let fabric = tela::Fabric::from_scene(&t.scene);
-    t.scene.sphere.as_ref().map_or(0.0, |s| tela::radius_offset(s.radius_m, fabric.structural_rest_m()))
+    tela::scene_colliders(&t.scene, fabric.structural_rest_m()).first().map_or(0.0, |c| c.contact.offset)
 }
 
 /// The largest swept dt below which reflect never let a point in, and the

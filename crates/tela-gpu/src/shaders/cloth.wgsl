@@ -2,7 +2,7 @@
 // `crate::layout`), bindings, two-float helpers, and `accumulate_spring_forces`,
 // eq. (1) with axis damping, gathered per point (no atomics).
 //
-// Precision (SPEC §3): a position is `hi + lo` (two f32s) and so is a velocity;
+// Precision (docs/physics.md §3): a position is `hi + lo` (two f32s) and so is a velocity;
 // increments are added with two-sum. The RK4 stage offset `h k` lives in the
 // low part, and a spring vector is `(hi_a - hi_b) + (lo_a - lo_b)`, so that a
 // 1e-6 m stage displacement survives next to a 1 m position.
@@ -36,30 +36,14 @@ struct Params {
     gravity: vec3<f32>,
     // Mass of every point in kg.
     point_mass: f32,
-    // Sphere centre at the frame's start, as hi + lo, and the frame's motion
-    // `end - start`; the centre after substep s is start + delta * s / substeps.
-    sphere_start_hi: vec3<f32>,
-    // R = r + o, in m.
-    collision_radius: f32,
-    sphere_start_lo: vec3<f32>,
-    // True radius r in m (metrics).
-    radius: f32,
-    sphere_delta: vec3<f32>,
-    // 1 if the scene has a sphere.
-    has_sphere: u32,
-    // Where metrics see the sphere (the centre at the frame's end), hi + lo.
-    metrics_center_hi: vec3<f32>,
-    // 0: reflect (method 1), 1: ray-sphere (method 2).
-    response: u32,
-    metrics_center_lo: vec3<f32>,
+    // Records in `colliders` (collide.wgsl) that the kernels read.
+    colliders: u32,
     // Substeps per dispatch of the fused path.
     fused_chunk: u32,
-    family: array<Family, MAX_FAMILIES>,
     // Always 1.0, but unknown to the shader compiler: see two_sum.
     one: f32,
-    _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
+    _pad0: u32,
+    family: array<Family, MAX_FAMILIES>,
 }
 
 // Per dispatch (dynamic offset): the 1-based substep this dispatch works on.
@@ -69,9 +53,6 @@ struct Step {
     _pad1: u32,
     _pad2: u32,
 }
-
-const RESPONSE_REFLECT: u32 = 0u;
-const RESPONSE_RAY_SPHERE: u32 = 1u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<uniform> dispatch_step: Step;

@@ -6,8 +6,11 @@
 // cloths (the paper's 1,024 points) this removes thousands of dispatches per
 // frame. Same point functions, same order of operations as per_stage.wgsl.
 
-// 0: RK4, 1: symplectic Euler, 2: Verlet.
-override INTEGRATOR: u32 = 0u;
+// The scene's integrator, one of INTEGRATOR_* (mirrored in layout.rs).
+const INTEGRATOR_RK4: u32 = 0u;
+const INTEGRATOR_SYMPLECTIC_EULER: u32 = 1u;
+const INTEGRATOR_VERLET: u32 = 2u;
+override INTEGRATOR: u32 = INTEGRATOR_RK4;
 
 const GROUP_INVOCATIONS: u32 = 256u;
 
@@ -18,7 +21,7 @@ fn fused_small_cloth(@builtin(local_invocation_index) lid: u32) {
     let first = dispatch_step.s;
     let end = min(first + params.fused_chunk, params.substeps + 1u);
     for (var s = first; s < end; s++) {
-        if INTEGRATOR == 0u {
+        if INTEGRATOR == INTEGRATOR_RK4 {
             for (var k = 0u; k < 4u; k++) {
                 for (var p = lid; p < n; p += GROUP_INVOCATIONS) {
                     rk4_stage_point(p, p % nx, p / nx, k);
@@ -29,7 +32,7 @@ fn fused_small_cloth(@builtin(local_invocation_index) lid: u32) {
                 rk4_finish_point(p, s);
             }
             storageBarrier();
-        } else if INTEGRATOR == 1u {
+        } else if INTEGRATOR == INTEGRATOR_SYMPLECTIC_EULER {
             for (var p = lid; p < n; p += GROUP_INVOCATIONS) {
                 store_acceleration_point(p, p % nx, p / nx, 0u);
             }

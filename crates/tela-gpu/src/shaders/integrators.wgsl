@@ -1,4 +1,4 @@
-// integrators.wgsl: one point's share of each integrator (SPEC §3), as in
+// integrators.wgsl: one point's share of each integrator (docs/physics.md §2-3), as in
 // crates/tela/src/cpu/mod.rs. The per-stage entry points (per_stage.wgsl) run
 // one of these per invocation; the fused kernel (fused_small_cloth.wgsl) loops
 // them over the points an invocation owns, with barriers in between.
@@ -7,7 +7,7 @@
 // 1. Stage k (rk4_stage): a = accumulate_spring_forces at the stage input;
 //    k_x = stage velocity, k_v = a; sums += w k; for k < 3 the next stage's
 //    input is (lo + h k_x, v_hi + (v_lo + h k_v)), the offset kept in the low part.
-// 2. rk4_finish: x += dt/6 sum_x and v += dt/6 sum_v by two-sum; collide_sphere.
+// 2. rk4_finish: x += dt/6 sum_x and v += dt/6 sum_v by two-sum; collide (collide.wgsl).
 
 // RK4 stage k at point p = (i, j).
 fn rk4_stage_point(p: u32, i: u32, j: u32, k: u32) {
@@ -35,7 +35,7 @@ fn rk4_finish_point(p: u32, s: u32) {
     let x0 = position(p);
     let x = add_increment(x0, params.sixth_dt * work_at(WORK_SUM_X, p));
     let v = add_increment(velocity(p), params.sixth_dt * work_at(WORK_SUM_V, p));
-    let done = collide_sphere(p, x0, x, v, s);
+    let done = collide(p, x0, x, v, s);
     store_position(p, done.x);
     store_velocity(p, done.v);
 }
@@ -51,7 +51,7 @@ fn symplectic_euler_point(p: u32, s: u32) {
     let x0 = position(p);
     let v = add_increment(velocity(p), params.dt * work_at(WORK_SUM_V, p));
     let x = add_increment(x0, params.dt * (v.hi + v.lo));
-    let done = collide_sphere(p, x0, x, v, s);
+    let done = collide(p, x0, x, v, s);
     store_position(p, done.x);
     store_velocity(p, done.v);
 }
@@ -78,7 +78,7 @@ fn verlet_drift_point(p: u32) {
 fn verlet_kick_point(p: u32, s: u32) {
     let v = add_increment(velocity(p), params.half_dt * work_at(WORK_SUM_V, p));
     let x0 = Df3(work_at(WORK_PREV_HI, p), work_at(WORK_PREV_LO, p));
-    let done = collide_sphere(p, x0, position(p), v, s);
+    let done = collide(p, x0, position(p), v, s);
     store_position(p, done.x);
     store_velocity(p, done.v);
 }

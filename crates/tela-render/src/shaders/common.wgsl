@@ -1,5 +1,5 @@
 // Shared by every draw shader: the per-frame uniforms and the lighting model.
-// Mirrored by `FrameUniforms` in src/uniforms.rs (224 bytes).
+// Mirrored by `FrameUniforms` in src/uniforms.rs (192 bytes).
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -8,15 +8,13 @@ struct Frame {
     light_dir: vec4<f32>,
     cloth_front: vec4<f32>,
     cloth_back: vec4<f32>,
-    sphere_color: vec4<f32>,
-    ground_color: vec4<f32>,
     background: vec4<f32>,
-    // xyz: centre in m; w: radius in m (0 = no sphere).
-    sphere: vec4<f32>,
-    // x: ground height in m; y: half extent in m; z, w: centre x, z in m.
-    ground: vec4<f32>,
+    // The floor the cloth's contact shadow falls on: xyz its unit normal n, w its offset d (n . p = d).
+    shadow_floor: vec4<f32>,
     // xy: checker cells along u, v; z: darkening 0..1 (0 = off); w: shadow falloff height in m.
     checker: vec4<f32>,
+    // x: shadow casters in `casters` (ground.wgsl).
+    counts: vec4<u32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;

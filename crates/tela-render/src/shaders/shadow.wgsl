@@ -1,8 +1,9 @@
-// The cloth's contact shadow: the cloth mesh flattened straight down onto the
-// ground, each vertex darkening the ground by exp(-height / falloff), so the
-// parts touching or nearly touching the ground leave a dark, soft mark and the
-// parts high above leave almost none. Blended multiplicatively; the pipeline's
-// stencil test lets each pixel be darkened once, where folds overlap.
+// The cloth's contact shadow: the cloth mesh flattened straight onto the first
+// floor (along its normal), each vertex darkening the floor by
+// exp(-height / falloff), so the parts touching or nearly touching the floor
+// leave a dark, soft mark and the parts high above leave almost none. Blended
+// multiplicatively; the pipeline's stencil test lets each pixel of that floor
+// be darkened once, where folds overlap, and nothing outside it.
 
 struct ShadowOut {
     @builtin(position) clip: vec4<f32>,
@@ -11,13 +12,15 @@ struct ShadowOut {
 
 @vertex
 fn vs_shadow(@location(0) pos_u: vec4<f32>, @location(1) normal_v: vec4<f32>) -> ShadowOut {
-    let h = max(pos_u.y - frame.ground.x, 0.0);
-    let flattened = vec3<f32>(pos_u.x, frame.ground.x + 0.002, pos_u.z);
+    let n = frame.shadow_floor.xyz;
+    let above_floor = dot(n, pos_u.xyz) - frame.shadow_floor.w;
+    let h = max(above_floor, 0.0);
+    let flattened = pos_u.xyz - above_floor * n + 0.002 * n;
     var out: ShadowOut;
     out.clip = frame.view_proj * vec4<f32>(flattened, 1.0);
-    // Seen from under the ground there is no ground to shade.
-    let above = select(0.0, 1.0, frame.eye.y > frame.ground.x);
-    out.darkness = above * 0.6 * exp(-h / max(frame.checker.w, 1e-4));
+    // Seen from behind the floor there is no floor to shade.
+    let seen = select(0.0, 1.0, dot(n, frame.eye.xyz) > frame.shadow_floor.w);
+    out.darkness = seen * 0.6 * exp(-h / max(frame.checker.w, 1e-4));
     return out;
 }
 

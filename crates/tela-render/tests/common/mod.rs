@@ -2,11 +2,13 @@
 //! reference comparison.
 #![allow(dead_code)]
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 
 use image::{Rgba, RgbaImage};
-use tela_render::{ClothMesh, Snapshot, SphereShape};
+use tela_render::{ClothMesh, ColliderShape, Snapshot};
 
 /// paper-static with the same 2 ms frames as the paper but dt = 1e-4 s and 20
 /// substeps (the stable limit is 2.6e-3 s): 20x fewer steps, so frame 150
@@ -38,11 +40,11 @@ pub fn flat_cloth(n: usize, y: f32) -> Snapshot {
             [-0.5 + i / (n - 1) as f32, y, -0.5 + j / (n - 1) as f32]
         })
         .collect();
-    Snapshot { mesh: ClothMesh::grid(n, n), positions, sphere: None }
+    Snapshot { mesh: ClothMesh::grid(n, n), positions, colliders: Vec::new() }
 }
 
-pub fn sphere(center: [f32; 3], radius: f32) -> Option<SphereShape> {
-    Some(SphereShape { center, radius })
+pub fn sphere(center: [f32; 3], radius: f32) -> ColliderShape {
+    ColliderShape::Sphere { center, radius }
 }
 
 /// The colour classes of the default palette, by hue (lighting and the checker
@@ -53,8 +55,14 @@ pub enum Class {
     Front,
     /// Cloth back, blue.
     Back,
-    /// The sphere, green.
+    /// Spheres, green.
     Sphere,
+    /// Capsules, violet.
+    Capsule,
+    /// Boxes, rose.
+    Box,
+    /// Plane colliders' floor, olive.
+    Plane,
     /// Ground, background, shadows: grey.
     Other,
 }
@@ -79,6 +87,9 @@ pub fn classify(p: &Rgba<u8>) -> Class {
         h if (5.0..50.0).contains(&h) => Class::Front,
         h if (195.0..240.0).contains(&h) => Class::Back,
         h if (110.0..170.0).contains(&h) => Class::Sphere,
+        h if (250.0..300.0).contains(&h) => Class::Capsule,
+        h if (305.0..350.0).contains(&h) => Class::Box,
+        h if (55.0..100.0).contains(&h) => Class::Plane,
         _ => Class::Other,
     }
 }
@@ -165,4 +176,34 @@ pub fn check_reference(name: &str, actual: &RgbaImage, mean_tol: f64, outlier_sh
     }
     let _ = std::fs::remove_file(&actual_path);
     let _ = std::fs::remove_file(&diff_path);
+}
+
+/// An Xvfb server on a free display, stopped when dropped.
+pub struct Xvfb {
+    child: Child,
+    /// e.g. `:1`.
+    pub display: String,
+}
+
+impl Xvfb {
+    pub fn start() -> Xvfb {
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "800x600x24", "-nolisten", "tcp"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start Xvfb ({e})\n  fix: apt-get install xvfb"));
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("Xvfb prints its display number");
+        let n = line.trim();
+        assert!(!n.is_empty(), "Xvfb did not report a display");
+        Xvfb { child, display: format!(":{n}") }
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
 }

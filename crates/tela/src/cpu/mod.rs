@@ -29,7 +29,7 @@ mod soa;
 
 use std::any::Any;
 
-pub use denormals::flushes_subnormals;
+pub use denormals::{flush_subnormals_on_this_thread, flushes_subnormals};
 pub use simd::SimdLevel;
 
 use chunks::Split;
@@ -175,6 +175,47 @@ struct SweepCtx<'a, T> {
     /// would be too late (Verlet).
     prev: Option<[[&'a [T]; 3]; 2]>,
     simd: SimdLevel,
+    /// The phases to run: all of them, except when one is timed alone.
+    phases: Phases,
+}
+
+/// The phases of a sweep, for timing them one at a time (`CpuBackend::time_phase`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Spring forces of every family (eq. 1), into the band's force buffer.
+    Forces,
+    /// Each point's accelerations from its springs' forces.
+    Gather,
+    /// The integrator's update of each block (here RK4's last stage).
+    Update,
+    /// Every collider's response on each block.
+    Collide,
+}
+
+impl Phase {
+    /// Every phase, in sweep order.
+    pub const ALL: [Phase; 4] = [Self::Forces, Self::Gather, Self::Update, Self::Collide];
+    /// The phase's name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Forces => "forces",
+            Self::Gather => "gather",
+            Self::Update => "update",
+            Self::Collide => "collide",
+        }
+    }
+}
+
+/// Which phases a sweep runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Phases(Option<Phase>);
+
+impl Phases {
+    const ALL: Phases = Phases(None);
+    #[inline(always)]
+    fn has(self, p: Phase) -> bool {
+        self.0.is_none_or(|only| only == p)
+    }
 }
 
 /// Splits the state at band boundaries and sweeps the bands in parallel.
@@ -207,17 +248,21 @@ fn sweep_band_body<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state
     // The two rows above the band: computed here (a halo), or zero above the grid.
     let halo = rows.start.saturating_sub(2)..rows.start;
     band.zero_force_rows(nx, 0..2 - halo.len());
-    if !halo.is_empty() {
+    if !halo.is_empty() && ctx.phases.has(Phase::Forces) {
         band.spring_forces(nx, fams, ctx.input, halo.clone(), 2 - halo.len());
     }
     let mut j0 = rows.start;
     while j0 < rows.end {
         let j1 = (j0 + ctx.block_rows).min(rows.end);
-        band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
+        if ctx.phases.has(Phase::Forces) {
+            band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
+        }
         let (p0, len) = (j0 * nx, (j1 - j0) * nx);
-        band.gather(fams, ctx.body, nx, p0, len);
+        if ctx.phases.has(Phase::Gather) {
+            band.gather(fams, ctx.body, nx, p0, len);
+        }
         let mut block = state.sub(p0 - state.start, len);
-        let contact = !ctx.colliders.is_empty() && ctx.update.moves_points();
+        let contact = !ctx.colliders.is_empty() && ctx.update.moves_points() && ctx.phases.has(Phase::Collide);
         if contact && ctx.prev.is_none() {
             for d in 0..3 {
                 band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
@@ -225,7 +270,9 @@ fn sweep_band_body<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state
             }
         }
         let kv = ctx.input.v.map(|c| &c[p0..p0 + len]);
-        ctx.update.apply(&mut block, band.accel.refs().map(|c| &c[..len]), kv);
+        if ctx.phases.has(Phase::Update) {
+            ctx.update.apply(&mut block, band.accel.refs().map(|c| &c[..len]), kv);
+        }
         if contact {
             let prev = match ctx.prev {
                 Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
@@ -323,6 +370,10 @@ impl<T: Real> CpuBackend<T> {
 
     /// One force evaluation over the whole cloth, `update` applied per block.
     fn sweep(&mut self, update: Update<T>, collide: bool) {
+        self.sweep_phases(update, collide, Phases::ALL);
+    }
+
+    fn sweep_phases(&mut self, update: Update<T>, collide: bool, phases: Phases) {
         let (cur, next) = {
             let [a, b] = &mut self.stage;
             if self.cur == 0 {
@@ -342,6 +393,7 @@ impl<T: Real> CpuBackend<T> {
             colliders: if collide { &self.step_colliders } else { &[] },
             prev: matches!(update, Update::VerletKick { .. }).then_some(verlet_prev),
             simd: self.simd,
+            phases,
         };
         let state = state_view(&mut self.pos, &mut self.vel, &mut self.sum_x, &mut self.sum_v, next, &mut self.accel);
         sweep_bands(&ctx, &mut self.bands, state, self.parallel);
@@ -401,6 +453,19 @@ impl<T: Real> CpuBackend<T> {
             }
             Integrator::Verlet => self.verlet_step(),
         }
+    }
+
+    /// Runs `phase` alone over the whole cloth on the calling thread (its bands
+    /// one after another), as the last sweep of an RK4 step does it, against
+    /// the colliders of the last step: for timing the phases one by one
+    /// (`cargo bench`; call [`flush_subnormals_on_this_thread`] first, as the
+    /// pool's threads do). It leaves the state meaningless:
+    /// [`Backend::reset`] or [`Backend::write_points`] after it.
+    pub fn time_phase(&mut self, phase: Phase) {
+        let update = Update::Rk4Finish { w: T::one(), sixth: self.dt / T::of(6.0) };
+        let parallel = std::mem::replace(&mut self.parallel, false);
+        self.sweep_phases(update, true, Phases(Some(phase)));
+        self.parallel = parallel;
     }
 
     /// Subnormal values anywhere in the backend's arrays: state, stage

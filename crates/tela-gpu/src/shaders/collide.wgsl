@@ -1,0 +1,604 @@
+// collide.wgsl: docs/physics.md §4-5 on one point, after its step, against
+// every collider in the scene's order, each seeing the previous one's result.
+// Mirrors the CPU reference: crates/tela/src/cpu/contact.rs (which path a
+// collider takes), colliders.rs (`project`, `reflect_on`), shapes.rs (sdf,
+// normal, entry) and collide.rs (the paper's sphere methods).
+//
+// Positions relative to a collider are two-float differences rounded once
+// (`relative_to`), so a point 0.3 m from a collider's reference point is known
+// to f32 resolution at 0.3 m (2e-8 m), not at its 1 m world coordinate.
+//
+// Per point and collider, for step s of S (1-based):
+// 1. Poses (§4.4): the step starts at the pose after substep s - 1 and ends at
+//    the pose after substep s: translation a + (b - a) s / S, rotation the
+//    slerp, taken as q(f) = turn(f angle) q_start with the frame's turn (axis,
+//    angle) computed on the host in f64 (the same function as the CPU's slerp;
+//    acos of a near-1 dot product in f32 would lose a small turn); the last
+//    substep ends at the frame's end pose exactly.
+// 2. The paper's methods on a sphere (`reflect`, `ray-sphere`; §5.1-5.2), the
+//    CPU's fast path, at the lerped centre c = start + (end - start) s / S:
+//    detection |p - c| < R = r + o; reflect: n = (p - c) / |p - c|, if v . n < 0,
+//    v <- v - 2 (v . n) n; ray-sphere: the smallest root t in [0, 1] of
+//    |p0 + t d - c| = R (stable roots), move there and reflect; no root:
+//    p <- c + R n.
+// 3. `reflect` on any other shape (§5.1): if sdf(p_l) - o < 0 at the end pose,
+//    reflect an approaching velocity on the outward normal; the position stays.
+// 4. `project` (§5.3, its steps 1-6, in f32 with a skin):
+//    4.1 Relative path: p_l = R_end^T (p - t_end), and the step's motion
+//        relative to the collider
+//        d = R_start^T ((p - p0) - (t_end - t_start) + (turn^T - 1)(p - t_end)),
+//        every term small or rotated by a small turn, so that d keeps f32's
+//        relative precision; p0_l = p_l - d. Pre-test first: a path that keeps
+//        farther from the translation than the bounding radius plus o cannot
+//        touch (|d| <= |p - p0| + |t_end - t_start| + |turn| |p - t_end|;
+//        planes are always tested).
+//    4.2 Contact if p_l is inside the GPU's collision surface or the path
+//        dips into it. The GPU's surface is the CPU's dilated by one skin,
+//        SKIN_REL scale + SKIN_MIN with scale = |p - t| (for a plane the terms
+//        of n . p): f32 evaluates an sdf to a few ulps of the numbers it
+//        cancels, and with half a skin above that, a point found outside is
+//        outside in exact arithmetic too.
+//    4.3 Entry and slide (p0_l outside the GPU's surface): the smallest root t
+//        in [0, 1] of sdf(p0_l + t d) - o = 0 on the bracket [0, t_in] (t_in = 1
+//        if the end is inside, else the minimum of the convex sdf along the
+//        segment: closed form for spheres and planes, golden section
+//        otherwise), by regula falsi with the Illinois modification, then
+//        bisection, ENTRY_STEPS evaluations at most; skipped when the segment
+//        is shorter than its ends' distances. A point resting on the surface
+//        starts within its skin (rounding puts it on either side): it is
+//        touching, t = 0 if it ends inside. With n the normal at the entry,
+//        r = (1 - t) d, r_t = r - (r . n) n, the point moves by
+//        -(r . n) n - r_t min(1, mu max(0, -(r . n)) / |r_t|) from p_l: to the
+//        entry, then along the tangent plane, shortened by Coulomb friction.
+//    4.4 Already inside (p0_l deeper than the skin, p_l inside): to the
+//        closest surface point, a move of -(sdf(p_l) - o) n(p_l).
+//    4.5 Skin and final check: the move is rotated into the world and added to
+//        the two-float position; the stored position is evaluated again and,
+//        while it is less than half a skin outside the CPU's surface, pushed out
+//        along its normal to the GPU's surface (at most 4 pushes, each growing).
+//    4.6 Velocity, relative to the collider's at the contact,
+//        v_c = ((t_end - t_start) + (turn - 1) R_start x_l) / dt: if v_n < 0,
+//        v_n <- -e v_n and v_t <- v_t max(0, 1 - mu (1 + e) |v_n| / |v_t|), added
+//        to the two-float velocity as one increment.
+
+const SHAPE_SPHERE: u32 = 0u;
+const SHAPE_CAPSULE: u32 = 1u;
+const SHAPE_PLANE: u32 = 2u;
+const SHAPE_BOX: u32 = 3u;
+
+const RESPONSE_REFLECT: u32 = 0u;
+const RESPONSE_RAY_SPHERE: u32 = 1u;
+const RESPONSE_PROJECT: u32 = 2u;
+
+// Evaluations of the entry search (half regula falsi, half bisection): the
+// bracket ends below f32's resolution of t.
+const ENTRY_STEPS: u32 = 40u;
+// Golden-section steps for the minimum of a convex function on [0, 1]:
+// 0.618^32 = 2e-7 of the interval.
+const GOLDEN_STEPS: u32 = 32u;
+const GOLDEN_R: f32 = 0.618033988749895;
+// The skin, SKIN_REL scale + SKIN_MIN (step 4.2): 2^-21 is eight f32 half-ulps
+// of the numbers the sdf cancels, so that half a skin stays above the rounding
+// of relative_to, a rotation by an f32 quaternion and the sdf itself;
+// SKIN_MIN is the CPU's SKIN_M, for points at the reference point itself.
+const SKIN_REL: f32 = 4.76837158e-7;
+const SKIN_MIN: f32 = 1e-12;
+const F32_EPSILON: f32 = 1.1920929e-7;
+
+// One collider through one frame (mirrored by `crate::layout::ColliderRecord`).
+struct ColliderRecord {
+    // Translation at the frame's start, hi + lo, in m.
+    start_hi: vec3<f32>,
+    // SHAPE_*.
+    kind: u32,
+    start_lo: vec3<f32>,
+    // RESPONSE_*.
+    response: u32,
+    // Translation at the frame's end, hi + lo.
+    end_hi: vec3<f32>,
+    // Radius offset o in m.
+    offset: f32,
+    end_lo: vec3<f32>,
+    // Restitution e.
+    restitution: f32,
+    // Rotations at the frame's start and end, [x, y, z, w].
+    rot_start: vec4<f32>,
+    rot_end: vec4<f32>,
+    // rot_end = turn * rot_start: unit axis (xyz, world) and angle in rad (w).
+    turn: vec4<f32>,
+    // Sphere: unused; capsule: a; plane: the unit normal; box: half - rounding.
+    p0: vec3<f32>,
+    // Sphere, capsule: the radius; box: the rounding.
+    radius: f32,
+    // Capsule: b.
+    p1: vec3<f32>,
+    // Coulomb friction mu.
+    friction: f32,
+    // end - start of the translation, in f64 rounded once.
+    motion: vec3<f32>,
+    // Bounding radius plus offset: a point farther than this from the
+    // translation is outside; negative: unbounded (a plane).
+    reach: f32,
+    // Sphere: R = r + o in f64 rounded once (the paper's methods).
+    collision_radius: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+@group(0) @binding(7) var<storage, read> colliders: array<ColliderRecord>;
+
+// A translation as hi + offset (offset = lo + motion so far).
+struct Centre {
+    hi: vec3<f32>,
+    offset: vec3<f32>,
+}
+
+// x - c for a two-float x, rounded once at the end.
+fn relative_to(x: Df3, c: Centre) -> vec3<f32> {
+    let d = two_sum(x.hi, -c.hi);
+    return d.hi + (d.lo + (x.lo - c.offset));
+}
+
+// b - a of two translations.
+fn centre_difference(b: Centre, a: Centre) -> vec3<f32> {
+    return (b.hi - a.hi) + (b.offset - a.offset);
+}
+
+// The translation after substep s of the frame (0: its start).
+fn translation_at(c: ColliderRecord, s: u32) -> Centre {
+    if s >= params.substeps {
+        return Centre(c.end_hi, c.end_lo);
+    }
+    let f = f32(s) / f32(params.substeps);
+    return Centre(c.start_hi, c.start_lo + c.motion * f);
+}
+
+// q1 q2.
+fn quat_mul(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(a.w * b.xyz + b.w * a.xyz + cross(a.xyz, b.xyz), a.w * b.w - dot(a.xyz, b.xyz));
+}
+
+// The rotation after substep s of the frame (0: its start).
+fn rotation_at(c: ColliderRecord, s: u32) -> vec4<f32> {
+    if s >= params.substeps {
+        return c.rot_end;
+    }
+    if s == 0u || c.turn.w == 0.0 {
+        return c.rot_start;
+    }
+    let half = 0.5 * c.turn.w * (f32(s) / f32(params.substeps));
+    return normalize(quat_mul(vec4<f32>(c.turn.xyz * sin(half), cos(half)), c.rot_start));
+}
+
+// q v q^-1 (glam's DQuat * DVec3).
+fn rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
+    let b = q.xyz;
+    return v * (q.w * q.w - dot(b, b)) + b * (2.0 * dot(v, b)) + cross(b, v) * (2.0 * q.w);
+}
+
+fn rotate_inv(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
+    return rotate(vec4<f32>(-q.xyz, q.w), v);
+}
+
+// (R - 1) v for the rotation by `angle` about the unit `axis` (Rodrigues),
+// with the relative precision of a small angle.
+fn turn_minus_one(axis: vec3<f32>, angle: f32, v: vec3<f32>) -> vec3<f32> {
+    let s = sin(0.5 * angle);
+    let across = cross(axis, v);
+    return sin(angle) * across + (2.0 * s * s) * cross(axis, across);
+}
+
+// ---- Shapes in their local frame (shapes.rs) ----
+
+fn closest_on_segment(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
+    let ab = b - a;
+    let len2 = dot(ab, ab);
+    if len2 <= 0.0 {
+        return a;
+    }
+    return a + ab * clamp(dot(p - a, ab) / len2, 0.0, 1.0);
+}
+
+// Signed distance to the box |p_k| <= h_k.
+fn box_core_sdf(p: vec3<f32>, h: vec3<f32>) -> f32 {
+    let q = abs(p) - h;
+    return length(max(q, vec3<f32>(0.0))) + min(max(q.x, max(q.y, q.z)), 0.0);
+}
+
+fn sign_of(x: f32) -> f32 {
+    return select(1.0, -1.0, x < 0.0);
+}
+
+fn box_normal(p: vec3<f32>, h: vec3<f32>) -> vec3<f32> {
+    let q = abs(p) - h;
+    let sg = vec3<f32>(sign_of(p.x), sign_of(p.y), sign_of(p.z));
+    if max(q.x, max(q.y, q.z)) > 0.0 {
+        return normalize(max(q, vec3<f32>(0.0)) * sg);
+    }
+    // Inside: the face nearest to p.
+    if q.x >= q.y && q.x >= q.z {
+        return vec3<f32>(sg.x, 0.0, 0.0);
+    }
+    if q.y >= q.z {
+        return vec3<f32>(0.0, sg.y, 0.0);
+    }
+    return vec3<f32>(0.0, 0.0, sg.z);
+}
+
+// glam's any_orthonormal_vector of the normalised axis (+y for a zero axis).
+fn any_perpendicular(axis: vec3<f32>) -> vec3<f32> {
+    let len = length(axis);
+    if !(len > 0.0) {
+        return vec3<f32>(0.0, 1.0, 0.0);
+    }
+    let u = axis / len;
+    let sg = sign_of(u.z);
+    let a = -1.0 / (sg + u.z);
+    return vec3<f32>(u.x * u.y * a, sg + u.y * u.y * a, -u.y);
+}
+
+// Signed distance to the true surface (negative inside).
+fn shape_sdf(c: ColliderRecord, p: vec3<f32>) -> f32 {
+    if c.kind == SHAPE_SPHERE {
+        return length(p) - c.radius;
+    }
+    if c.kind == SHAPE_CAPSULE {
+        return length(p - closest_on_segment(p, c.p0, c.p1)) - c.radius;
+    }
+    if c.kind == SHAPE_PLANE {
+        return dot(c.p0, p);
+    }
+    return box_core_sdf(p, c.p0) - c.radius;
+}
+
+// Outward unit normal at (or nearest to) p.
+fn shape_normal(c: ColliderRecord, p: vec3<f32>) -> vec3<f32> {
+    if c.kind == SHAPE_SPHERE {
+        let len = length(p);
+        if len > 0.0 {
+            return p * (1.0 / len);
+        }
+        return vec3<f32>(0.0, 1.0, 0.0);
+    }
+    if c.kind == SHAPE_CAPSULE {
+        let off = p - closest_on_segment(p, c.p0, c.p1);
+        let len = length(off);
+        if len > 0.0 {
+            return off * (1.0 / len);
+        }
+        return any_perpendicular(c.p1 - c.p0);
+    }
+    if c.kind == SHAPE_PLANE {
+        return c.p0;
+    }
+    return box_normal(p, c.p0);
+}
+
+// sdf - o along p0 + t d.
+fn along(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, t: f32) -> f32 {
+    return shape_sdf(c, p0 + d * t) - o;
+}
+
+// Where along p0 + t d, t in [0, 1], sdf - o is smallest: (t, value).
+fn segment_min(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> vec2<f32> {
+    var t = 0.0;
+    if c.kind == SHAPE_SPHERE {
+        let dd = dot(d, d);
+        if dd > 0.0 {
+            t = clamp(-dot(p0, d) / dd, 0.0, 1.0);
+        }
+    } else if c.kind == SHAPE_PLANE {
+        t = select(0.0, 1.0, dot(c.p0, d) < 0.0);
+    } else {
+        // Golden section on the convex sdf.
+        var lo = 0.0;
+        var hi = 1.0;
+        var x1 = hi - GOLDEN_R * (hi - lo);
+        var x2 = lo + GOLDEN_R * (hi - lo);
+        var f1 = along(c, p0, d, o, x1);
+        var f2 = along(c, p0, d, o, x2);
+        for (var k = 0u; k < GOLDEN_STEPS; k++) {
+            if f1 <= f2 {
+                hi = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = hi - GOLDEN_R * (hi - lo);
+                f1 = along(c, p0, d, o, x1);
+            } else {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + GOLDEN_R * (hi - lo);
+                f2 = along(c, p0, d, o, x2);
+            }
+        }
+        // The ends are candidates too: golden section never evaluates them.
+        t = 0.5 * (lo + hi);
+        var best = along(c, p0, d, o, t);
+        let f_start = along(c, p0, d, o, 0.0);
+        if f_start <= best {
+            t = 0.0;
+            best = f_start;
+        }
+        if along(c, p0, d, o, 1.0) < best {
+            t = 1.0;
+        }
+    }
+    return vec2<f32>(t, along(c, p0, d, o, t));
+}
+
+// The root in [lo, hi] with f(lo) >= 0 > f(hi), as the outside end of the
+// final bracket: regula falsi with the Illinois modification, then bisection.
+fn outside_root(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, lo_in: f32, f_lo_in: f32, hi_in: f32, f_hi_in: f32) -> f32 {
+    var lo = lo_in;
+    var f_lo = f_lo_in;
+    var hi = hi_in;
+    var f_hi = f_hi_in;
+    var side = 0;
+    for (var k = 0u; k < ENTRY_STEPS; k++) {
+        if f_lo <= 0.0 || hi - lo <= F32_EPSILON * max(abs(hi), 1e-30) {
+            break;
+        }
+        var t = 0.5 * (lo + hi);
+        if k < ENTRY_STEPS / 2u {
+            t = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        }
+        if !(t > lo && t < hi) {
+            t = 0.5 * (lo + hi);
+        }
+        if t <= lo || t >= hi {
+            break;
+        }
+        let ft = along(c, p0, d, o, t);
+        if ft < 0.0 {
+            hi = t;
+            f_hi = ft;
+            if side == -1 {
+                f_lo *= 0.5;
+            }
+            side = -1;
+        } else {
+            lo = t;
+            f_lo = ft;
+            if side == 1 {
+                f_hi *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    return lo;
+}
+
+// The smallest t in [0, 1] where p0 + t d (p0 outside) meets the surface
+// dilated by o; negative if the segment stays outside.
+fn entry(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> f32 {
+    let f0 = along(c, p0, d, o, 0.0);
+    if !(f0 >= 0.0) {
+        return -1.0;
+    }
+    let f1 = along(c, p0, d, o, 1.0);
+    var hi = 1.0;
+    var f_hi = f1;
+    if !(f1 < 0.0) {
+        // The sdf is 1-Lipschitz: a segment shorter than its ends' distances cannot dip in.
+        if min(f0, f1) >= length(d) {
+            return -1.0;
+        }
+        let m = segment_min(c, p0, d, o);
+        if m.y >= 0.0 {
+            return -1.0;
+        }
+        hi = m.x;
+        f_hi = m.y;
+    }
+    return outside_root(c, p0, d, o, 0.0, f0, hi, f_hi);
+}
+
+// ---- Responses ----
+
+// v - 2 (v . n) n if v . n < 0, added to v's two floats.
+fn reflect_velocity(v: Df3, n: vec3<f32>) -> Df3 {
+    let vs = v.hi + v.lo;
+    let vn = dot(vs, n);
+    if vn < 0.0 {
+        return add_increment(v, n * (-2.0 * vn));
+    }
+    return v;
+}
+
+// Smallest t in [0, 1] with |p0 + t d| = big_r (p0 relative to the centre),
+// from q = -(b + sign(b) sqrt(b^2 - 4ae)) / 2, t = q / a and t = e / q;
+// negative when there is none.
+fn ray_sphere_entry(p0: vec3<f32>, d: vec3<f32>, big_r: f32) -> f32 {
+    let a = dot(d, d);
+    let b = 2.0 * dot(d, p0);
+    let e = dot(p0, p0) - big_r * big_r;
+    let disc = b * b - 4.0 * a * e;
+    if !(a > 0.0) || disc < 0.0 {
+        return -1.0;
+    }
+    let sign_b = select(-1.0, 1.0, b >= 0.0);
+    let q = -(b + sign_b * sqrt(disc)) * 0.5;
+    if q == 0.0 {
+        return -1.0;
+    }
+    let t0 = q / a;
+    let t1 = e / q;
+    let lo = min(t0, t1);
+    let hi = max(t0, t1);
+    if lo >= 0.0 && lo <= 1.0 {
+        return lo;
+    }
+    if hi >= 0.0 && hi <= 1.0 {
+        return hi;
+    }
+    return -1.0;
+}
+
+// A point's state around its step.
+struct Contact {
+    x: Df3,
+    v: Df3,
+}
+
+// Step 2: the paper's methods on a sphere.
+fn collide_paper_sphere(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
+    var out = Contact(x, v);
+    let centre = Centre(c.start_hi, c.start_lo + c.motion * (f32(s) / f32(params.substeps)));
+    let big_r = c.collision_radius;
+    let rel = relative_to(x, centre);
+    let dist2 = dot(rel, rel);
+    if !(dist2 < big_r * big_r) {
+        return out;
+    }
+    if c.response == RESPONSE_REFLECT {
+        let dist = sqrt(dist2);
+        if dist > 0.0 {
+            out.v = reflect_velocity(v, rel * (1.0 / dist));
+        }
+        return out;
+    }
+    // The step's motion as a two-float difference: exact to f32 at its own size.
+    let d = (x.hi - x0.hi) + (x.lo - x0.lo);
+    let p0 = relative_to(x0, centre);
+    let t = ray_sphere_entry(p0, d, big_r);
+    var hit: vec3<f32>;
+    if t >= 0.0 {
+        hit = p0 + d * t;
+    } else {
+        let dist = sqrt(dist2);
+        // A point exactly at the centre has no radial direction: push it up.
+        var n = vec3<f32>(0.0, 1.0, 0.0);
+        if dist > 0.0 {
+            n = rel * (1.0 / dist);
+        }
+        hit = n * big_r;
+    }
+    let placed = two_sum(centre.hi, hit);
+    out.x = two_sum(placed.hi, placed.lo + centre.offset);
+    out.v = reflect_velocity(v, hit * (1.0 / length(hit)));
+    return out;
+}
+
+// Step 3: reflect on any shape, at the step's end pose.
+fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
+    let rel = relative_to(x, translation_at(c, s));
+    if c.reach >= 0.0 && !(dot(rel, rel) <= c.reach * c.reach) {
+        return v;
+    }
+    let q = rotation_at(c, s);
+    let l = rotate_inv(q, rel);
+    // A NaN position is not a contact.
+    if !(shape_sdf(c, l) - c.offset < 0.0) {
+        return v;
+    }
+    return reflect_velocity(v, rotate(q, shape_normal(c, l)));
+}
+
+// Step 4: project.
+fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
+    var out = Contact(x, v);
+    let t_end = translation_at(c, s);
+    let t_start = translation_at(c, s - 1u);
+    let rel1 = relative_to(x, t_end);
+    let dx = (x.hi - x0.hi) + (x.lo - x0.lo);
+    let moved = centre_difference(t_end, t_start);
+    let angle = c.turn.w / f32(params.substeps);
+    // 4.1, the pre-test: |d| <= |dx| + |moved| + |angle| |rel1|.
+    let far = length(rel1);
+    if c.reach >= 0.0 && far - length(dx) - length(moved) - abs(angle) * far > c.reach {
+        return out;
+    }
+    let q_end = rotation_at(c, s);
+    let q_start = rotation_at(c, s - 1u);
+    // 4.1.
+    let l1 = rotate_inv(q_end, rel1);
+    let d = rotate_inv(q_start, dx - moved + turn_minus_one(c.turn.xyz, -angle, rel1));
+    let l0 = l1 - d;
+    // 4.2.
+    var scale = far;
+    if c.kind == SHAPE_PLANE {
+        // n . p cancels only the terms it sums (a floor's height is known far below ulp(|p|)).
+        scale = dot(abs(c.p0), abs(l1));
+    }
+    let skin = SKIN_REL * scale + SKIN_MIN;
+    let o = c.offset + skin;
+    let f0 = along(c, l0, d, o, 0.0);
+    let f1 = shape_sdf(c, l1) - o;
+    var shift: vec3<f32>;
+    if f0 >= -2.0 * skin && (f0 >= 0.0 || f1 < 0.0) {
+        // 4.3, from outside or from within the skin (touching: entry at t = 0).
+        var t = 0.0;
+        if f0 >= 0.0 {
+            t = entry(c, l0, d, o);
+            if t < 0.0 {
+                return out;
+            }
+        }
+        let n = shape_normal(c, l0 + d * t);
+        let r = d * (1.0 - t);
+        let rn = dot(r, n);
+        let rt = r - n * rn;
+        let len = length(rt);
+        var lost = 1.0;
+        if len > 0.0 {
+            lost = min(1.0, c.friction * max(0.0, -rn) / len);
+        }
+        shift = -(n * rn) - rt * lost;
+    } else if f1 < 0.0 {
+        // 4.4.
+        shift = -shape_normal(c, l1) * f1;
+    } else {
+        return out;
+    }
+    // 4.5.
+    var xn = add_increment(x, rotate(q_end, shift));
+    var l = l1;
+    for (var k = 0u; k < 5u; k++) {
+        l = rotate_inv(q_end, relative_to(xn, t_end));
+        let out_by = shape_sdf(c, l) - c.offset;
+        if out_by >= 0.5 * skin || k == 4u {
+            break;
+        }
+        let push = (skin - out_by) * f32(1u << k);
+        xn = add_increment(xn, rotate(q_end, shape_normal(c, l) * push));
+    }
+    out.x = xn;
+    // 4.6.
+    let n = rotate(q_end, shape_normal(c, l));
+    let vc = (moved + turn_minus_one(c.turn.xyz, angle, rotate(q_start, l))) * (1.0 / params.dt);
+    let rel_v = (v.hi + v.lo) - vc;
+    let vn = dot(rel_v, n);
+    if vn < 0.0 {
+        let vt = rel_v - n * vn;
+        let speed = length(vt);
+        let dvn = (1.0 + c.restitution) * -vn;
+        var lost = 1.0;
+        if speed > 0.0 {
+            lost = min(1.0, c.friction * dvn / speed);
+        }
+        out.v = add_increment(v, -(vt * lost) - n * (vn * (1.0 + c.restitution)));
+    }
+    return out;
+}
+
+// Every collider in order on point p at x (after the step; x0 before it) with
+// velocity v, for substep s; pinned points are never moved.
+fn collide(p: u32, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
+    var out = Contact(x, v);
+    if !is_free(p) {
+        return out;
+    }
+    for (var k = 0u; k < params.colliders; k++) {
+        let c = colliders[k];
+        if c.kind == SHAPE_SPHERE && c.response != RESPONSE_PROJECT {
+            out = collide_paper_sphere(c, x0, out.x, out.v, s);
+        } else if c.response == RESPONSE_REFLECT {
+            out.v = collide_reflect(c, out.x, out.v, s);
+        } else {
+            out = collide_project(c, x0, out.x, out.v, s);
+        }
+    }
+    return out;
+}
