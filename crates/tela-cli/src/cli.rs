@@ -27,7 +27,7 @@ pub enum Command {
     /// Render chosen frames to PNG, headless; `--compare` puts the responses side by side.
     Render(RenderArgs),
     /// Open a window: orbit and zoom, pause, step, switch response and solver, drag the sphere.
-    #[command(after_help = tela_render::view::KEY_HELP)]
+    #[command(after_help = tela_render::KEY_HELP)]
     View(ViewArgs),
     /// Describe the GPU adapter the GPU backend would use, as JSON.
     GpuInfo,

@@ -37,10 +37,7 @@ mod scenery;
 mod shapes;
 mod snapshot;
 mod uniforms;
-// Public only because tela-cli's cli.rs still names `tela_render::view::KEY_HELP`;
-// use the flat names below.
-#[doc(hidden)]
-pub mod view;
+mod view;
 
 pub use camera::{Bounds, Camera, View, DEFAULT_FOV_Y_DEG};
 pub use compose::{compose_side_by_side, draw_text, text_height, text_width, ComposeStyle};
