@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes tela's input parsers with cargo-fuzz (libFuzzer, nightly): the scene
-# parser and validation, the checkpoint reader, and the --view/camera parser,
+# parser and validation, the checkpoint reader, the --view/camera parser and
+# the --size parser,
 # SECONDS each (default 60), starting from the committed seeds in
 # fuzz/corpus/TARGET. New inputs go to target/fuzz-corpus/TARGET (not
 # committed); a crash stops its target and is left in fuzz/artifacts/TARGET.
@@ -13,7 +14,7 @@ source scripts/setup.sh
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(scene checkpoint view)
+[ ${#targets[@]} -gt 0 ] || targets=(scene checkpoint view size)
 command -v cargo-fuzz >/dev/null 2>&1 || cargo install cargo-fuzz --locked
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
 

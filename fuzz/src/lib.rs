@@ -69,3 +69,18 @@ pub fn view(data: &[u8]) {
     bounds.include([0.5, 1.0, 0.5].into());
     let _ = Camera::framing(view, &bounds, 16.0 / 9.0);
 }
+
+/// The `--size` parser (tela_render's `parse_size`): what it accepts is within
+/// the limits and writes back as `WxH` to the same size; what it refuses says
+/// how to write one.
+pub fn size(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    match tela_render::parse_size(text) {
+        Ok((w, h)) => {
+            let max = tela_render::MAX_IMAGE_SIDE;
+            assert!((1..=max).contains(&w) && (1..=max).contains(&h), "{text:?} gave {w}x{h}");
+            assert_eq!(tela_render::parse_size(&format!("{w}x{h}")), Ok((w, h)), "{w}x{h} does not parse back");
+        }
+        Err(e) => assert!(e.contains("WIDTHxHEIGHT"), "an error without the form to use: {e}"),
+    }
+}

@@ -183,7 +183,7 @@ pub struct RenderArgs {
     #[arg(long, default_value = "default")]
     pub view: Vec<View>,
     /// Picture size in pixels.
-    #[arg(long, default_value = "1280x720", value_parser = crate::render::parse_size)]
+    #[arg(long, default_value = "1280x720", value_parser = tela_render::parse_size)]
     pub size: (u32, u32),
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,

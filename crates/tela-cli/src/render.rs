@@ -20,17 +20,6 @@ fn render_failure(e: tela_render::RenderError) -> Failure {
     Failure::Run(e.to_string())
 }
 
-/// Parses `WxH`.
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("size `{s}`: give WIDTHxHEIGHT in pixels, e.g. 1280x720");
-    let (w, h) = s.split_once('x').ok_or_else(bad)?;
-    let (w, h): (u32, u32) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
-    if w == 0 || h == 0 || w > 8192 || h > 8192 {
-        return Err(bad());
-    }
-    Ok((w, h))
-}
-
 /// One picture: frame, index into `--view`, image.
 type Picture = (u64, usize, RgbaImage);
 

@@ -6,8 +6,8 @@ use tela_render::ViewOptions;
 
 use crate::backend::make_solver_on;
 use crate::cli::ViewArgs;
-use crate::render::parse_size;
 use crate::Failure;
+use tela_render::parse_size;
 
 pub fn view(args: ViewArgs) -> Result<(), Failure> {
     let scene = args.scene.load()?;

@@ -34,3 +34,8 @@ fn the_checkpoint_corpus_passes() {
 fn the_view_corpus_passes() {
     replay("view", checks::view);
 }
+
+#[test]
+fn the_size_corpus_passes() {
+    replay("size", checks::size);
+}

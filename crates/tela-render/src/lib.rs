@@ -35,6 +35,7 @@ mod frames;
 mod renderer;
 mod scenery;
 mod shapes;
+mod size;
 mod snapshot;
 mod uniforms;
 mod view;
@@ -47,6 +48,7 @@ pub use renderer::{
     shaders, srgb_to_linear, ClothSource, Palette, PositionLayout, RenderOptions, Renderer, HEADLESS_FORMAT,
 };
 pub use shapes::ColliderShape;
+pub use size::{parse_size, MAX_IMAGE_SIDE};
 pub use snapshot::{scene_bounds, ClothMesh, Snapshot};
 pub use tela_gpu::GpuContext;
 pub use uniforms::{ClothVertex, WGSL_SIZES};
