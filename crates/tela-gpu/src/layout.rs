@@ -142,10 +142,18 @@ pub struct ColliderRecord {
     /// Bounding radius plus offset, with a margin for f32: a point farther
     /// than this from the translation is outside; negative: unbounded (a plane).
     pub reach: f32,
-    /// Sphere: `R = r + o` in f64 rounded once (the paper's methods), in m.
+    /// How far the collision surface lies outside the core (a point, segment,
+    /// plane or box): sphere and capsule `r + o`, box `rounding + o`, plane
+    /// `o`; the f64 value's high part, in m (for a sphere, the paper's `R`).
     pub collision_radius: f32,
+    /// Its low part.
+    pub collision_radius_lo: f32,
+    /// `R^2` as the CPU rounds it (f64), high and low part, in m^2 (spheres).
+    pub radius2: [f32; 2],
+    /// The low part of `motion` (`end - start - motion` in f64).
+    pub motion_lo: [f32; 3],
     /// Padding.
-    pub _pad: [f32; 3],
+    pub _pad: f32,
 }
 
 /// `MetricsPartial` in metrics.wgsl: one 16 x 16 workgroup's reduction.
@@ -180,7 +188,7 @@ pub const WORK_REGIONS: u64 = 8;
 const _: () = assert!(std::mem::size_of::<FamilyGpu>() == 32);
 const _: () = assert!(std::mem::size_of::<Params>() == 64 + 32 * MAX_FAMILIES);
 const _: () = assert!(std::mem::size_of::<Step>() == 16);
-const _: () = assert!(std::mem::size_of::<ColliderRecord>() == 176);
+const _: () = assert!(std::mem::size_of::<ColliderRecord>() == 192);
 const _: () = assert!(std::mem::size_of::<MetricsPartial>() == 32);
 
 /// Splits an f64 into the nearest f32 and the f32 of the rest (hi + lo).
@@ -209,14 +217,20 @@ impl ColliderRecord {
             Response::Project => RESPONSE_PROJECT,
         };
         r.offset = f.contact.offset as f32;
-        if let Shape::Sphere { radius } = f.shape {
-            r.collision_radius = (radius + f.contact.offset) as f32;
-        }
+        let o = f.contact.offset;
+        let surface = match f.shape {
+            Shape::Sphere { radius } | Shape::Capsule { radius, .. } => radius + o,
+            Shape::Box { rounding, .. } => rounding + o,
+            Shape::Plane { .. } => o,
+        };
+        (r.collision_radius, r.collision_radius_lo) = split(surface);
+        let (r2_hi, r2_lo) = split(surface * surface);
+        r.radius2 = [r2_hi, r2_lo];
         r.restitution = f.contact.restitution as f32;
         r.friction = f.contact.friction as f32;
         (r.start_hi, r.start_lo) = split3(f.start.translation);
         (r.end_hi, r.end_lo) = split3(f.end.translation);
-        r.motion = f32s(std::array::from_fn(|k| f.end.translation[k] - f.start.translation[k]));
+        (r.motion, r.motion_lo) = split3(std::array::from_fn(|k| f.end.translation[k] - f.start.translation[k]));
         r.rot_start = f32s(f.start.rotation);
         r.rot_end = f32s(f.end.rotation);
         // The turn as the CPU's slerp takes it: the short way round.

@@ -119,14 +119,153 @@ struct ColliderRecord {
     // Bounding radius plus offset: a point farther than this from the
     // translation is outside; negative: unbounded (a plane).
     reach: f32,
-    // Sphere: R = r + o in f64 rounded once (the paper's methods).
+    // How far the collision surface lies outside the core (sphere, capsule:
+    // r + o; box: rounding + o; plane: o), f64 split hi + lo; a sphere's R.
     collision_radius: f32,
+    collision_radius_lo: f32,
+    // R^2 as the CPU rounds it, hi + lo (spheres).
+    radius2: vec2<f32>,
+    // The low part of `motion`.
+    motion_lo: vec3<f32>,
     _pad0: f32,
-    _pad1: f32,
-    _pad2: f32,
 }
 
 @group(0) @binding(7) var<storage, read> colliders: array<ColliderRecord>;
+
+// ---- Double-float arithmetic (docs/physics.md §3.1) ----
+// A value is hi + lo (|lo| <= ulp(hi) / 2 after renormalising), 48 bits:
+// two-sum for sums, Dekker's two-product for products. Every rounded
+// result that an error term is taken from is multiplied by `params.one`, so
+// that the compiler cannot fold the error term to zero (see two_sum).
+
+// A scalar double-float.
+struct Df1 {
+    hi: f32,
+    lo: f32,
+}
+
+fn df1(x: f32) -> Df1 {
+    return Df1(x, 0.0);
+}
+
+fn two_sum1(a: f32, b: f32) -> Df1 {
+    let s = (a + b) * params.one;
+    let bb = (s - a) * params.one;
+    return Df1(s, (a - (s - bb)) + (b - bb));
+}
+
+// a + b = s + err exactly if |a| >= |b| or a = 0.
+fn fast_two_sum1(a: f32, b: f32) -> Df1 {
+    let s = (a + b) * params.one;
+    return Df1(s, b - (s - a) * params.one);
+}
+
+fn fast_two_sum3(a: vec3<f32>, b: vec3<f32>) -> Df3 {
+    let s = (a + b) * params.one;
+    return Df3(s, b - (s - a) * params.one);
+}
+
+// a b = p + err exactly: Dekker's product on Veltkamp's halves (12 bits
+// each, so every partial product is exact). Not `fma`: lavapipe lowers it to a
+// multiply and an add, which loses err (crates/tela-gpu/tests/double_float.rs).
+fn split_halves1(a: f32) -> Df1 {
+    let c = (4097.0 * a) * params.one;
+    let big = (c - a) * params.one;
+    let hi = (c - big) * params.one;
+    return Df1(hi, a - hi);
+}
+
+fn two_prod1(a: f32, b: f32) -> Df1 {
+    let p = (a * b) * params.one;
+    let x = split_halves1(a);
+    let y = split_halves1(b);
+    return Df1(p, (((x.hi * y.hi - p) + x.hi * y.lo) + x.lo * y.hi) + x.lo * y.lo);
+}
+
+fn split_halves3(a: vec3<f32>) -> Df3 {
+    let c = (4097.0 * a) * params.one;
+    let big = (c - a) * params.one;
+    let hi = (c - big) * params.one;
+    return Df3(hi, a - hi);
+}
+
+fn two_prod3(a: vec3<f32>, b: vec3<f32>) -> Df3 {
+    let p = (a * b) * params.one;
+    let x = split_halves3(a);
+    let y = split_halves3(b);
+    return Df3(p, (((x.hi * y.hi - p) + x.hi * y.lo) + x.lo * y.hi) + x.lo * y.lo);
+}
+
+fn df1_add(a: Df1, b: Df1) -> Df1 {
+    let s = two_sum1(a.hi, b.hi);
+    return fast_two_sum1(s.hi, s.lo + (a.lo + b.lo));
+}
+
+fn df1_neg(a: Df1) -> Df1 {
+    return Df1(-a.hi, -a.lo);
+}
+
+fn df1_mul(a: Df1, b: Df1) -> Df1 {
+    let p = two_prod1(a.hi, b.hi);
+    return fast_two_sum1(p.hi, p.lo + (a.hi * b.lo + a.lo * b.hi));
+}
+
+fn df1_div(a: Df1, b: Df1) -> Df1 {
+    let q = a.hi / b.hi;
+    let p = two_prod1(q, b.hi);
+    let r = ((a.hi - p.hi) - p.lo) + (a.lo - q * b.lo);
+    return fast_two_sum1(q, r / b.hi);
+}
+
+// sqrt of a >= 0 (0 for a <= 0), one Newton correction on f32's root.
+fn df1_sqrt(a: Df1) -> Df1 {
+    if !(a.hi > 0.0) {
+        return df1(0.0);
+    }
+    let s = sqrt(a.hi);
+    let p = two_prod1(s, s);
+    let r = ((a.hi - p.hi) - p.lo) + a.lo;
+    return fast_two_sum1(s, r / (2.0 * s));
+}
+
+fn df3_add(a: Df3, b: Df3) -> Df3 {
+    let s = two_sum(a.hi, b.hi);
+    return fast_two_sum3(s.hi, s.lo + (a.lo + b.lo));
+}
+
+fn df3_sub(a: Df3, b: Df3) -> Df3 {
+    return df3_add(a, Df3(-b.hi, -b.lo));
+}
+
+fn df3_scale(a: Df3, k: Df1) -> Df3 {
+    let p = two_prod3(a.hi, vec3<f32>(k.hi));
+    return fast_two_sum3(p.hi, p.lo + (a.hi * k.lo + a.lo * k.hi));
+}
+
+fn df3_div(a: Df3, k: Df1) -> Df3 {
+    let q = a.hi / k.hi;
+    let p = two_prod3(q, vec3<f32>(k.hi));
+    let r = ((a.hi - p.hi) - p.lo) + (a.lo - q * k.lo);
+    return fast_two_sum3(q, r / k.hi);
+}
+
+// a . b.
+fn df3_dot(a: Df3, b: Df3) -> Df1 {
+    let p = two_prod3(a.hi, b.hi);
+    let s1 = two_sum1(p.hi.x, p.hi.y);
+    let s2 = two_sum1(s1.hi, p.hi.z);
+    let low = (s1.lo + s2.lo) + ((p.lo.x + p.lo.y + p.lo.z) + (dot(a.hi, b.lo) + dot(a.lo, b.hi)));
+    return fast_two_sum1(s2.hi, low);
+}
+
+fn df3_length(a: Df3) -> Df1 {
+    return df1_sqrt(df3_dot(a, a));
+}
+
+// The value rounded to f32.
+fn df3_f32(a: Df3) -> vec3<f32> {
+    return a.hi + a.lo;
+}
 
 // A translation as hi + offset (offset = lo + motion so far).
 struct Centre {
@@ -407,33 +546,74 @@ fn reflect_velocity(v: Df3, n: vec3<f32>) -> Df3 {
     return v;
 }
 
-// Smallest t in [0, 1] with |p0 + t d| = big_r (p0 relative to the centre),
-// from q = -(b + sign(b) sqrt(b^2 - 4ae)) / 2, t = q / a and t = e / q;
-// negative when there is none.
-fn ray_sphere_entry(p0: vec3<f32>, d: vec3<f32>, big_r: f32) -> f32 {
-    let a = dot(d, d);
-    let b = 2.0 * dot(d, p0);
-    let e = dot(p0, p0) - big_r * big_r;
+// The paper's centre after substep s, start + motion s / S as the CPU
+// computes it in f64 (step 2), in double-float: s / S too, exactly enough.
+fn paper_centre(c: ColliderRecord, s: u32) -> Df3 {
+    let big_s = f32(params.substeps);
+    let f_hi = f32(s) / big_s;
+    let back = two_prod1(f_hi, big_s);
+    let f = Df1(f_hi, ((f32(s) - back.hi) - back.lo) / big_s);
+    return df3_add(Df3(c.start_hi, c.start_lo), df3_scale(Df3(c.motion, c.motion_lo), f));
+}
+
+// v - 2 (v . n) n if v . n < 0, in double-float (n a unit double-float).
+fn reflect_velocity_df(v: Df3, n: Df3) -> Df3 {
+    let vn = df3_dot(v, n);
+    if vn.hi < 0.0 {
+        return df3_add(v, df3_scale(n, Df1(-2.0 * vn.hi, -2.0 * vn.lo)));
+    }
+    return v;
+}
+
+// |q|^2 - r2, in double-float, rounded to f32 (its sign and size).
+fn sphere_excess(q: Df3, r2: Df1) -> f32 {
+    return df1_add(df3_dot(q, q), df1_neg(r2)).hi;
+}
+
+// Step 2's entry parameter: the smallest t in [0, 1] with |p0 + t d| = R
+// (p0 relative to the centre) from the stable roots
+// q = -(b + sign(b) sqrt(b^2 - 4ae)) / 2, t = q / a and t = e / q, in f32 but
+// for e = |p0|^2 - R^2, which cancels and is taken in double-float; then one
+// Newton step on the double-float |p0 + t d|^2 - R^2. Negative when none.
+fn ray_sphere_entry_df(p0: Df3, d: Df3, r2: Df1) -> Df1 {
+    let df = df3_f32(d);
+    let a = dot(df, df);
+    let b = 2.0 * dot(df, df3_f32(p0));
+    let e = sphere_excess(p0, r2);
     let disc = b * b - 4.0 * a * e;
     if !(a > 0.0) || disc < 0.0 {
-        return -1.0;
+        return df1(-1.0);
     }
     let sign_b = select(-1.0, 1.0, b >= 0.0);
     let q = -(b + sign_b * sqrt(disc)) * 0.5;
     if q == 0.0 {
-        return -1.0;
+        return df1(-1.0);
     }
     let t0 = q / a;
     let t1 = e / q;
     let lo = min(t0, t1);
     let hi = max(t0, t1);
+    var t = -1.0;
     if lo >= 0.0 && lo <= 1.0 {
-        return lo;
+        t = lo;
+    } else if hi >= 0.0 && hi <= 1.0 {
+        t = hi;
+    } else {
+        return df1(-1.0);
     }
-    if hi >= 0.0 && hi <= 1.0 {
-        return hi;
+    let at = df3_add(p0, df3_scale(d, df1(t)));
+    let slope = 2.0 * dot(df3_f32(at), df);
+    if slope != 0.0 {
+        let step = sphere_excess(at, r2) / slope;
+        // The correction is a rounding's worth: it stays within [0, 1] but at its ends.
+        if abs(step) < 1e-3 {
+            let tt = two_sum1(t, -step);
+            if tt.hi >= 0.0 && tt.hi <= 1.0 {
+                return tt;
+            }
+        }
     }
-    return -1.0;
+    return df1(t);
 }
 
 // A point's state around its step.
@@ -442,42 +622,47 @@ struct Contact {
     v: Df3,
 }
 
-// Step 2: the paper's methods on a sphere.
+// Step 2: the paper's methods on a sphere, in double-float: relative
+// position x - c, the test |x - c|^2 < R^2 (R^2 as the CPU rounds it), the
+// normal, the reflected velocity, the entry and the placed point. An f32
+// pre-test with a margin far above its rounding skips the far points.
 fn collide_paper_sphere(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
-    let centre = Centre(c.start_hi, c.start_lo + c.motion * (f32(s) / f32(params.substeps)));
+    let centre = paper_centre(c, s);
+    let rel = df3_sub(x, centre);
     let big_r = c.collision_radius;
-    let rel = relative_to(x, centre);
-    let dist2 = dot(rel, rel);
-    if !(dist2 < big_r * big_r) {
+    let near = df3_f32(rel);
+    if !(dot(near, near) < big_r * big_r * (1.0 + 1e-5)) {
+        return out;
+    }
+    let r2 = Df1(c.radius2.x, c.radius2.y);
+    let dist2 = df3_dot(rel, rel);
+    if !(df1_add(dist2, df1_neg(r2)).hi < 0.0) {
         return out;
     }
     if c.response == RESPONSE_REFLECT {
-        let dist = sqrt(dist2);
-        if dist > 0.0 {
-            out.v = reflect_velocity(v, rel * (1.0 / dist));
+        let dist = df1_sqrt(dist2);
+        if dist.hi > 0.0 {
+            out.v = reflect_velocity_df(v, df3_div(rel, dist));
         }
         return out;
     }
-    // The step's motion as a two-float difference: exact to f32 at its own size.
-    let d = (x.hi - x0.hi) + (x.lo - x0.lo);
-    let p0 = relative_to(x0, centre);
-    let t = ray_sphere_entry(p0, d, big_r);
-    var hit: vec3<f32>;
-    if t >= 0.0 {
-        hit = p0 + d * t;
+    let p0 = df3_sub(x0, centre);
+    let t = ray_sphere_entry_df(p0, df3_sub(x, x0), r2);
+    var hit: Df3;
+    if t.hi >= 0.0 {
+        hit = df3_add(p0, df3_scale(df3_sub(x, x0), t));
     } else {
-        let dist = sqrt(dist2);
+        let dist = df1_sqrt(dist2);
         // A point exactly at the centre has no radial direction: push it up.
-        var n = vec3<f32>(0.0, 1.0, 0.0);
-        if dist > 0.0 {
-            n = rel * (1.0 / dist);
+        var n = Df3(vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0));
+        if dist.hi > 0.0 {
+            n = df3_div(rel, dist);
         }
-        hit = n * big_r;
+        hit = df3_scale(n, Df1(c.collision_radius, c.collision_radius_lo));
     }
-    let placed = two_sum(centre.hi, hit);
-    out.x = two_sum(placed.hi, placed.lo + centre.offset);
-    out.v = reflect_velocity(v, hit * (1.0 / length(hit)));
+    out.x = df3_add(centre, hit);
+    out.v = reflect_velocity_df(v, df3_div(hit, df3_length(hit)));
     return out;
 }
 
