@@ -154,6 +154,14 @@ pub struct ColliderRecord {
     pub motion_lo: [f32; 3],
     /// Padding.
     pub _pad: f32,
+    /// The low part of `p0` (its f64 value minus `p0`).
+    pub p0_lo: [f32; 3],
+    /// Padding.
+    pub _pad1: f32,
+    /// The low part of `p1`.
+    pub p1_lo: [f32; 3],
+    /// Padding.
+    pub _pad2: f32,
 }
 
 /// `MetricsPartial` in metrics.wgsl: one 16 x 16 workgroup's reduction.
@@ -188,7 +196,7 @@ pub const WORK_REGIONS: u64 = 8;
 const _: () = assert!(std::mem::size_of::<FamilyGpu>() == 32);
 const _: () = assert!(std::mem::size_of::<Params>() == 64 + 32 * MAX_FAMILIES);
 const _: () = assert!(std::mem::size_of::<Step>() == 16);
-const _: () = assert!(std::mem::size_of::<ColliderRecord>() == 192);
+const _: () = assert!(std::mem::size_of::<ColliderRecord>() == 224);
 const _: () = assert!(std::mem::size_of::<MetricsPartial>() == 32);
 
 /// Splits an f64 into the nearest f32 and the f32 of the rest (hi + lo).
@@ -279,17 +287,17 @@ impl ColliderRecord {
             }
             Shape::Capsule { a, b, radius } => {
                 r.kind = SHAPE_CAPSULE;
-                r.p0 = f32s(a.to_array());
-                r.p1 = f32s(b.to_array());
+                (r.p0, r.p0_lo) = split3(a.to_array());
+                (r.p1, r.p1_lo) = split3(b.to_array());
                 r.radius = radius as f32;
             }
             Shape::Plane { normal } => {
                 r.kind = SHAPE_PLANE;
-                r.p0 = f32s(normal.to_array());
+                (r.p0, r.p0_lo) = split3(normal.to_array());
             }
             Shape::Box { half, rounding } => {
                 r.kind = SHAPE_BOX;
-                r.p0 = f32s((half - tela::DVec3::splat(rounding)).to_array());
+                (r.p0, r.p0_lo) = split3((half - tela::DVec3::splat(rounding)).to_array());
                 r.radius = rounding as f32;
             }
         }

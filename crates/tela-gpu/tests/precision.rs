@@ -107,7 +107,8 @@ fn precision_table() {
             failures.push(format!("{}: GPU {d_gpu:.3e} m from f64 (target {PAPER_TARGET_M:e} m)", case.name));
         }
         if case.name == "paper-static/reflect" && !(d_gpu <= d_f32) {
-            failures.push(format!("{}: GPU {d_gpu:.3e} m from f64, farther than the CPU f32's {d_f32:.3e} m", case.name));
+            failures
+                .push(format!("{}: GPU {d_gpu:.3e} m from f64, farther than the CPU f32's {d_f32:.3e} m", case.name));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

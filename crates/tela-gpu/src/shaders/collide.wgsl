@@ -128,6 +128,11 @@ struct ColliderRecord {
     // The low part of `motion`.
     motion_lo: vec3<f32>,
     _pad0: f32,
+    // The low parts of p0 and p1 (the f64 values split hi + lo).
+    p0_lo: vec3<f32>,
+    _pad1: f32,
+    p1_lo: vec3<f32>,
+    _pad2: f32,
 }
 
 @group(0) @binding(7) var<storage, read> colliders: array<ColliderRecord>;
@@ -534,17 +539,131 @@ fn entry(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> f32 {
     return outside_root(c, p0, d, o, 0.0, f0, hi, f_hi);
 }
 
-// ---- Responses ----
+// ---- Shapes in double-float (the decisions and normals of steps 3-4) ----
+// The shape's parameters and its surface distance (r + o, rounding + o, o)
+// are the f64 values split hi + lo, so that sdf - o is known to ~1e-15 of the
+// numbers it cancels, as on the CPU.
 
-// v - 2 (v . n) n if v . n < 0, added to v's two floats.
-fn reflect_velocity(v: Df3, n: vec3<f32>) -> Df3 {
-    let vs = v.hi + v.lo;
-    let vn = dot(vs, n);
-    if vn < 0.0 {
-        return add_increment(v, n * (-2.0 * vn));
-    }
-    return v;
+fn surface_df(c: ColliderRecord) -> Df1 {
+    return Df1(c.collision_radius, c.collision_radius_lo);
 }
+
+fn df3_abs(a: Df3) -> Df3 {
+    return Df3(abs(a.hi), select(a.lo, -a.lo, a.hi < vec3<f32>(0.0)));
+}
+
+// q v q^-1 of a double-float v: exact for the identity, f32's rotation otherwise.
+fn rotate_df(q: vec4<f32>, v: Df3) -> Df3 {
+    return two_sum(rotate(q, v.hi), rotate(q, v.lo));
+}
+
+fn rotate_inv_df(q: vec4<f32>, v: Df3) -> Df3 {
+    return rotate_df(vec4<f32>(-q.xyz, q.w), v);
+}
+
+// The closest point to p of the capsule's axis, a + (b - a) t, on that
+// line to double-float (t itself in f32: an error along the axis changes the
+// distance only in second order).
+fn capsule_axis_point(c: ColliderRecord, p: Df3) -> Df3 {
+    let a = Df3(c.p0, c.p0_lo);
+    let ab = df3_sub(Df3(c.p1, c.p1_lo), a);
+    let abf = df3_f32(ab);
+    let len2 = dot(abf, abf);
+    if len2 <= 0.0 {
+        return a;
+    }
+    let t = clamp(dot(df3_f32(p) - c.p0, abf) / len2, 0.0, 1.0);
+    if t == 0.0 {
+        return a;
+    }
+    if t == 1.0 {
+        return Df3(c.p1, c.p1_lo);
+    }
+    return df3_add(a, df3_scale(ab, df1(t)));
+}
+
+// q = |p| - h of the box core, and its positive part.
+fn box_q_df(c: ColliderRecord, p: Df3) -> Df3 {
+    return df3_sub(df3_abs(p), Df3(c.p0, c.p0_lo));
+}
+
+fn df3_positive(a: Df3) -> Df3 {
+    let keep = a.hi > vec3<f32>(0.0);
+    return Df3(select(vec3<f32>(0.0), a.hi, keep), select(vec3<f32>(0.0), a.lo, keep));
+}
+
+// The larger of two double-floats.
+fn df1_max(a: Df1, b: Df1) -> Df1 {
+    if a.hi > b.hi || (a.hi == b.hi && a.lo >= b.lo) {
+        return a;
+    }
+    return b;
+}
+
+// sdf(p) - o, negative inside the collision surface.
+fn collision_sdf_df(c: ColliderRecord, p: Df3) -> Df1 {
+    let surface = df1_neg(surface_df(c));
+    if c.kind == SHAPE_SPHERE {
+        return df1_add(df3_length(p), surface);
+    }
+    if c.kind == SHAPE_CAPSULE {
+        return df1_add(df3_length(df3_sub(p, capsule_axis_point(c, p))), surface);
+    }
+    if c.kind == SHAPE_PLANE {
+        return df1_add(df3_dot(Df3(c.p0, c.p0_lo), p), surface);
+    }
+    let q = box_q_df(c, p);
+    let inner = df1_max(Df1(q.hi.x, q.lo.x), df1_max(Df1(q.hi.y, q.lo.y), Df1(q.hi.z, q.lo.z)));
+    var core = df3_length(df3_positive(q));
+    if inner.hi < 0.0 {
+        core = inner;
+    }
+    return df1_add(core, surface);
+}
+
+fn df3_normalize(a: Df3) -> Df3 {
+    return df3_div(a, df3_length(a));
+}
+
+// The outward unit normal at (or nearest to) p, in double-float (as shape_normal).
+fn shape_normal_df(c: ColliderRecord, p: Df3) -> Df3 {
+    if c.kind == SHAPE_SPHERE {
+        if df3_f32(p).x == 0.0 && df3_f32(p).y == 0.0 && df3_f32(p).z == 0.0 {
+            return Df3(vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0));
+        }
+        return df3_normalize(p);
+    }
+    if c.kind == SHAPE_CAPSULE {
+        let off = df3_sub(p, capsule_axis_point(c, p));
+        if !(length(df3_f32(off)) > 0.0) {
+            return Df3(any_perpendicular(c.p1 - c.p0), vec3<f32>(0.0));
+        }
+        return df3_normalize(off);
+    }
+    if c.kind == SHAPE_PLANE {
+        return Df3(c.p0, c.p0_lo);
+    }
+    let q = box_q_df(c, p);
+    let sg = vec3<f32>(sign_of(p.hi.x), sign_of(p.hi.y), sign_of(p.hi.z));
+    if max(q.hi.x, max(q.hi.y, q.hi.z)) > 0.0 {
+        let out = df3_positive(q);
+        return df3_normalize(Df3(out.hi * sg, out.lo * sg));
+    }
+    // Inside: the face nearest to p.
+    let n = box_normal(df3_f32(p), c.p0);
+    return Df3(n, vec3<f32>(0.0));
+}
+
+// The translation after substep s in double-float (step 1): the frame's end
+// pose at s = S, else start + motion s / S as the CPU's lerp.
+fn translation_df(c: ColliderRecord, s: u32) -> Df3 {
+    if s >= params.substeps {
+        return Df3(c.end_hi, c.end_lo);
+    }
+    return paper_centre(c, s);
+}
+
+// ---- Responses ----
 
 // The paper's centre after substep s, start + motion s / S as the CPU
 // computes it in f64 (step 2), in double-float: s / S too, exactly enough.
@@ -666,19 +785,21 @@ fn collide_paper_sphere(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> C
     return out;
 }
 
-// Step 3: reflect on any shape, at the step's end pose.
+// Step 3: reflect on any shape, at the step's end pose, in double-float:
+// the local position, the test sdf - o < 0, the normal and the reflection.
 fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
-    let rel = relative_to(x, translation_at(c, s));
-    if c.reach >= 0.0 && !(dot(rel, rel) <= c.reach * c.reach) {
+    let rel = df3_sub(x, translation_df(c, s));
+    let near = df3_f32(rel);
+    if c.reach >= 0.0 && !(dot(near, near) <= c.reach * c.reach) {
         return v;
     }
     let q = rotation_at(c, s);
-    let l = rotate_inv(q, rel);
+    let l = rotate_inv_df(q, rel);
     // A NaN position is not a contact.
-    if !(shape_sdf(c, l) - c.offset < 0.0) {
+    if !(collision_sdf_df(c, l).hi < 0.0) {
         return v;
     }
-    return reflect_velocity(v, rotate(q, shape_normal(c, l)));
+    return reflect_velocity_df(v, rotate_df(q, shape_normal_df(c, l)));
 }
 
 // Step 4: project.
