@@ -74,35 +74,51 @@ fn nudged(scene: &Scene, ulps: i32) -> Scene {
     s
 }
 
-fn final_positions(mut sim: Simulation, frames: u64) -> Vec<[f64; 3]> {
-    run(&mut sim, frames);
-    sim.positions().expect("positions")
+/// Steps every run frame by frame; at each checkpoint frame, the largest
+/// distance of each run after the first from the first.
+fn distances(mut runs: Vec<Simulation>, checkpoints: &[u64]) -> Vec<Vec<f64>> {
+    let last = *checkpoints.last().expect("a checkpoint");
+    let mut out = Vec::new();
+    for frame in 1..=last {
+        for sim in &mut runs {
+            sim.step_frame().unwrap_or_else(|e| panic!("frame {frame}: {e}"));
+        }
+        if checkpoints.contains(&frame) {
+            let x: Vec<_> = runs.iter_mut().map(|r| r.positions().expect("positions")).collect();
+            out.push(x[1..].iter().map(|p| max_distance(p, &x[0])).collect());
+        }
+    }
+    out
 }
 
 #[test]
 #[ignore = "the paper scenes run 80,000 steps each: minutes on lavapipe; run with --ignored"]
 fn precision_table() {
-    println!("largest vertex distance from CPU f64 at the last frame, in m");
-    println!("| configuration | frames | GPU | CPU f32 | f64, R + 1 f32 ulp | f64, R - 1 f32 ulp |");
+    println!("largest vertex distance from CPU f64, in m");
+    println!("| configuration | frame | GPU | CPU f32 | f64, R + 1 f32 ulp | f64, R - 1 f32 ulp |");
     println!("|---|---|---|---|---|---|");
+    let nudge = std::env::var("TELA_PRECISION_NUDGE").as_deref() != Ok("0");
     let mut failures = Vec::new();
     for case in cases() {
         let t0 = std::time::Instant::now();
-        let reference = final_positions(cpu64(&case.scene), case.frames);
-        let d_gpu = max_distance(&final_positions(gpu(&case.scene, KernelPath::Auto), case.frames), &reference);
-        let d_f32 = max_distance(&final_positions(cpu32(&case.scene), case.frames), &reference);
-        let (up, down) = if case.paper && std::env::var("TELA_PRECISION_NUDGE").as_deref() != Ok("0") {
-            let at = |ulps| max_distance(&final_positions(cpu64(&nudged(&case.scene, ulps)), case.frames), &reference);
-            (format!("{:.2e}", at(1)), format!("{:.2e}", at(-1)))
-        } else {
-            ("-".into(), "-".into())
-        };
-        println!(
-            "| {} | {} | {d_gpu:.2e} | {d_f32:.2e} | {up} | {down} |  ({:.0} s)",
-            case.name,
-            case.frames,
-            t0.elapsed().as_secs_f64()
-        );
+        let mut runs = vec![cpu64(&case.scene), gpu(&case.scene, KernelPath::Auto), cpu32(&case.scene)];
+        let nudged_runs = case.paper && nudge;
+        if nudged_runs {
+            runs.push(cpu64(&nudged(&case.scene, 1)));
+            runs.push(cpu64(&nudged(&case.scene, -1)));
+        }
+        // The new scenes also at the paper's 200 frames.
+        let checkpoints: Vec<u64> =
+            if case.frames > PAPER_FRAMES { vec![PAPER_FRAMES, case.frames] } else { vec![case.frames] };
+        let rows = distances(runs, &checkpoints);
+        for (frame, d) in checkpoints.iter().zip(&rows) {
+            let (d_gpu, d_f32) = (d[0], d[1]);
+            let (up, down) =
+                if nudged_runs { (format!("{:.2e}", d[2]), format!("{:.2e}", d[3])) } else { ("-".into(), "-".into()) };
+            println!("| {} | {frame} | {d_gpu:.2e} | {d_f32:.2e} | {up} | {down} |", case.name);
+        }
+        println!("({}: {:.0} s)", case.name, t0.elapsed().as_secs_f64());
+        let (d_gpu, d_f32) = (rows[0][0], rows[0][1]);
         if case.paper && !(d_gpu < PAPER_TARGET_M) {
             failures.push(format!("{}: GPU {d_gpu:.3e} m from f64 (target {PAPER_TARGET_M:e} m)", case.name));
         }

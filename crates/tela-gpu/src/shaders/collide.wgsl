@@ -284,20 +284,6 @@ fn relative_to(x: Df3, c: Centre) -> vec3<f32> {
     return d.hi + (d.lo + (x.lo - c.offset));
 }
 
-// b - a of two translations.
-fn centre_difference(b: Centre, a: Centre) -> vec3<f32> {
-    return (b.hi - a.hi) + (b.offset - a.offset);
-}
-
-// The translation after substep s of the frame (0: its start).
-fn translation_at(c: ColliderRecord, s: u32) -> Centre {
-    if s >= params.substeps {
-        return Centre(c.end_hi, c.end_lo);
-    }
-    let f = f32(s) / f32(params.substeps);
-    return Centre(c.start_hi, c.start_lo + c.motion * f);
-}
-
 // q1 q2.
 fn quat_mul(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
     return vec4<f32>(a.w * b.xyz + b.w * a.xyz + cross(a.xyz, b.xyz), a.w * b.w - dot(a.xyz, b.xyz));
@@ -419,18 +405,19 @@ fn shape_normal(c: ColliderRecord, p: vec3<f32>) -> vec3<f32> {
     return box_normal(p, c.p0);
 }
 
-// sdf - o along p0 + t d.
-fn along(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, t: f32) -> f32 {
-    return shape_sdf(c, p0 + d * t) - o;
+// sdf - o - skin along p0 + t d (p0 double-float, t d exact), in double-float
+// rounded once: the entry is found to f32's resolution of t, not of p0.
+fn along(c: ColliderRecord, p0: Df3, d: vec3<f32>, skin: f32, t: f32) -> f32 {
+    return collision_sdf_df(c, df3_add(p0, two_prod3(d, vec3<f32>(t)))).hi - skin;
 }
 
 // Where along p0 + t d, t in [0, 1], sdf - o is smallest: (t, value).
-fn segment_min(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> vec2<f32> {
+fn segment_min(c: ColliderRecord, p0: Df3, d: vec3<f32>, o: f32) -> vec2<f32> {
     var t = 0.0;
     if c.kind == SHAPE_SPHERE {
         let dd = dot(d, d);
         if dd > 0.0 {
-            t = clamp(-dot(p0, d) / dd, 0.0, 1.0);
+            t = clamp(-dot(df3_f32(p0), d) / dd, 0.0, 1.0);
         }
     } else if c.kind == SHAPE_PLANE {
         t = select(0.0, 1.0, dot(c.p0, d) < 0.0);
@@ -474,7 +461,7 @@ fn segment_min(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> vec2<f
 
 // The root in [lo, hi] with f(lo) >= 0 > f(hi), as the outside end of the
 // final bracket: regula falsi with the Illinois modification, then bisection.
-fn outside_root(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, lo_in: f32, f_lo_in: f32, hi_in: f32, f_hi_in: f32) -> f32 {
+fn outside_root(c: ColliderRecord, p0: Df3, d: vec3<f32>, o: f32, lo_in: f32, f_lo_in: f32, hi_in: f32, f_hi_in: f32) -> f32 {
     var lo = lo_in;
     var f_lo = f_lo_in;
     var hi = hi_in;
@@ -516,7 +503,7 @@ fn outside_root(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, lo_in: f
 
 // The smallest t in [0, 1] where p0 + t d (p0 outside) meets the surface
 // dilated by o; negative if the segment stays outside.
-fn entry(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> f32 {
+fn entry(c: ColliderRecord, p0: Df3, d: vec3<f32>, o: f32) -> f32 {
     let f0 = along(c, p0, d, o, 0.0);
     if !(f0 >= 0.0) {
         return -1.0;
@@ -802,47 +789,58 @@ fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
     return reflect_velocity_df(v, rotate_df(q, shape_normal_df(c, l)));
 }
 
+// The skin (step 4.2), relative part: for an unrotated collider the local
+// position and the sdf are double-float, a few 2^-48 of the numbers the sdf
+// cancels, and 2^-40 stays far above them; a rotation by the f32 quaternion
+// rounds to f32, which 2^-21 covers.
+const SKIN_REL_DF: f32 = 9.094947e-13;
+
+fn is_identity(q: vec4<f32>) -> bool {
+    return q.x == 0.0 && q.y == 0.0 && q.z == 0.0 && q.w == 1.0;
+}
+
 // Step 4: project.
 fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
-    let t_end = translation_at(c, s);
-    let t_start = translation_at(c, s - 1u);
-    let rel1 = relative_to(x, t_end);
+    let t_end = translation_df(c, s);
+    let t_start = translation_df(c, s - 1u);
+    let rel1 = df3_sub(x, t_end);
+    let rel1f = df3_f32(rel1);
     let dx = (x.hi - x0.hi) + (x.lo - x0.lo);
-    let moved = centre_difference(t_end, t_start);
+    let moved = df3_f32(df3_sub(t_end, t_start));
     let angle = c.turn.w / f32(params.substeps);
     // 4.1, the pre-test: |d| <= |dx| + |moved| + |angle| |rel1|.
-    let far = length(rel1);
+    let far = length(rel1f);
     if c.reach >= 0.0 && far - length(dx) - length(moved) - abs(angle) * far > c.reach {
         return out;
     }
     let q_end = rotation_at(c, s);
     let q_start = rotation_at(c, s - 1u);
-    // 4.1.
-    let l1 = rotate_inv(q_end, rel1);
-    let d = rotate_inv(q_start, dx - moved + turn_minus_one(c.turn.xyz, -angle, rel1));
-    let l0 = l1 - d;
+    // 4.1, p_l in double-float, d (small) in f32.
+    let l1 = rotate_inv_df(q_end, rel1);
+    let d = rotate_inv(q_start, dx - moved + turn_minus_one(c.turn.xyz, -angle, rel1f));
+    let l0 = df3_sub(l1, Df3(d, vec3<f32>(0.0)));
     // 4.2.
     var scale = far;
     if c.kind == SHAPE_PLANE {
         // n . p cancels only the terms it sums (a floor's height is known far below ulp(|p|)).
-        scale = dot(abs(c.p0), abs(l1));
+        scale = dot(abs(c.p0), abs(df3_f32(l1)));
     }
-    let skin = SKIN_REL * scale + SKIN_MIN;
-    let o = c.offset + skin;
-    let f0 = along(c, l0, d, o, 0.0);
-    let f1 = shape_sdf(c, l1) - o;
+    let rel_skin = select(SKIN_REL, SKIN_REL_DF, is_identity(q_end) && is_identity(q_start));
+    let skin = rel_skin * scale + SKIN_MIN;
+    let f0 = along(c, l0, d, skin, 0.0);
+    let f1 = collision_sdf_df(c, l1).hi - skin;
     var shift: vec3<f32>;
     if f0 >= -2.0 * skin && (f0 >= 0.0 || f1 < 0.0) {
         // 4.3, from outside or from within the skin (touching: entry at t = 0).
         var t = 0.0;
         if f0 >= 0.0 {
-            t = entry(c, l0, d, o);
+            t = entry(c, l0, d, skin);
             if t < 0.0 {
                 return out;
             }
         }
-        let n = shape_normal(c, l0 + d * t);
+        let n = shape_normal(c, df3_f32(l0) + d * t);
         let r = d * (1.0 - t);
         let rn = dot(r, n);
         let rt = r - n * rn;
@@ -854,37 +852,39 @@ fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contac
         shift = -(n * rn) - rt * lost;
     } else if f1 < 0.0 {
         // 4.4.
-        shift = -shape_normal(c, l1) * f1;
+        shift = -shape_normal(c, df3_f32(l1)) * f1;
     } else {
         return out;
     }
-    // 4.5.
+    // 4.5, the check in double-float.
     var xn = add_increment(x, rotate(q_end, shift));
     var l = l1;
     for (var k = 0u; k < 5u; k++) {
-        l = rotate_inv(q_end, relative_to(xn, t_end));
-        let out_by = shape_sdf(c, l) - c.offset;
+        l = rotate_inv_df(q_end, df3_sub(xn, t_end));
+        let out_by = collision_sdf_df(c, l).hi;
         if out_by >= 0.5 * skin || k == 4u {
             break;
         }
         let push = (skin - out_by) * f32(1u << k);
-        xn = add_increment(xn, rotate(q_end, shape_normal(c, l) * push));
+        xn = add_increment(xn, rotate(q_end, shape_normal(c, df3_f32(l)) * push));
     }
     out.x = xn;
-    // 4.6.
-    let n = rotate(q_end, shape_normal(c, l));
-    let vc = (moved + turn_minus_one(c.turn.xyz, angle, rotate(q_start, l))) * (1.0 / params.dt);
-    let rel_v = (v.hi + v.lo) - vc;
-    let vn = dot(rel_v, n);
-    if vn < 0.0 {
-        let vt = rel_v - n * vn;
+    // 4.6, the normal part in double-float.
+    let lf = df3_f32(l);
+    let n = rotate_df(q_end, shape_normal_df(c, l));
+    let vc = (moved + turn_minus_one(c.turn.xyz, angle, rotate(q_start, lf))) * (1.0 / params.dt);
+    let rel_v = df3_sub(v, Df3(vc, vec3<f32>(0.0)));
+    let vn = df3_dot(rel_v, n);
+    if vn.hi < 0.0 {
+        let vt = df3_f32(rel_v) - n.hi * vn.hi;
         let speed = length(vt);
-        let dvn = (1.0 + c.restitution) * -vn;
+        let dvn = (1.0 + c.restitution) * -vn.hi;
         var lost = 1.0;
         if speed > 0.0 {
             lost = min(1.0, c.friction * dvn / speed);
         }
-        out.v = add_increment(v, -(vt * lost) - n * (vn * (1.0 + c.restitution)));
+        let normal = df3_scale(n, df1_mul(vn, Df1(-(1.0 + c.restitution), 0.0)));
+        out.v = add_increment(df3_add(v, normal), -(vt * lost));
     }
     return out;
 }
