@@ -7,12 +7,14 @@
 //! last frame for the GPU and the CPU f32, and how far two f64 runs end apart
 //! when the collision radius of one is moved by one f32 ulp (the paper's
 //! scenes: the threshold `|p - c| < R` of every contact decision). It asserts
-//! the targets: within 1e-4 m on the paper scenes, and on static reflect no
-//! farther than the CPU f32.
+//! the targets at frame 200 of the paper scenes: within 1e-4 m of f64, or, where
+//! f64 itself ends farther than that from its one-ulp nudged runs, within that
+//! sensitivity; and on static reflect no farther than the CPU f32.
 //!
 //! Run: `cargo test --release -p tela-gpu --test precision -- --ignored --nocapture`
 //! (`TELA_PRECISION_CASES=paper-static/reflect,slope` runs some rows only,
-//! `TELA_PRECISION_NUDGE=0` leaves out the two nudged f64 runs per row).
+//! `TELA_PRECISION_NUDGE=0` leaves out the two nudged f64 runs per row, and
+//! with them the sensitivity bound: 1e-4 m is then asserted as it is).
 
 mod common;
 
@@ -119,8 +121,15 @@ fn precision_table() {
         }
         println!("({}: {:.0} s)", case.name, t0.elapsed().as_secs_f64());
         let (d_gpu, d_f32) = (rows[0][0], rows[0][1]);
-        if case.paper && !(d_gpu < PAPER_TARGET_M) {
-            failures.push(format!("{}: GPU {d_gpu:.3e} m from f64 (target {PAPER_TARGET_M:e} m)", case.name));
+        // Where f64 itself ends farther than 1e-4 m from its own run with the
+        // threshold one f32 ulp off, that is the bound (docs/physics.md §3.1).
+        let sensitivity = if nudged_runs { rows[0][2].max(rows[0][3]) } else { 0.0 };
+        let bound = PAPER_TARGET_M.max(sensitivity);
+        if case.paper && !(d_gpu < bound) {
+            failures.push(format!(
+                "{}: GPU {d_gpu:.3e} m from f64 (target {PAPER_TARGET_M:e} m, f64's one-ulp sensitivity {sensitivity:.3e} m)",
+                case.name
+            ));
         }
         if case.name == "paper-static/reflect" && !(d_gpu <= d_f32) {
             failures

@@ -789,16 +789,6 @@ fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
     return reflect_velocity_df(v, rotate_df(q, shape_normal_df(c, l)));
 }
 
-// The skin (step 4.2), relative part: for an unrotated collider the local
-// position and the sdf are double-float, a few 2^-48 of the numbers the sdf
-// cancels, and 2^-40 stays far above them; a rotation by the f32 quaternion
-// rounds to f32, which 2^-21 covers.
-const SKIN_REL_DF: f32 = 9.094947e-13;
-
-fn is_identity(q: vec4<f32>) -> bool {
-    return q.x == 0.0 && q.y == 0.0 && q.z == 0.0 && q.w == 1.0;
-}
-
 // Step 4: project.
 fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
@@ -826,8 +816,7 @@ fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contac
         // n . p cancels only the terms it sums (a floor's height is known far below ulp(|p|)).
         scale = dot(abs(c.p0), abs(df3_f32(l1)));
     }
-    let rel_skin = select(SKIN_REL, SKIN_REL_DF, is_identity(q_end) && is_identity(q_start));
-    let skin = rel_skin * scale + SKIN_MIN;
+    let skin = SKIN_REL * scale + SKIN_MIN;
     let f0 = along(c, l0, d, skin, 0.0);
     let f1 = collision_sdf_df(c, l1).hi - skin;
     var shift: vec3<f32>;
