@@ -4,9 +4,11 @@
 // collider takes), colliders.rs (`project`, `reflect_on`), shapes.rs (sdf,
 // normal, entry) and collide.rs (the paper's sphere methods).
 //
-// Positions relative to a collider are two-float differences rounded once
-// (`relative_to`), so a point 0.3 m from a collider's reference point is known
-// to f32 resolution at 0.3 m (2e-8 m), not at its 1 m world coordinate.
+// The decisions and responses are in double-float (docs/physics.md §3.1):
+// positions relative to a collider, every sdf and its threshold, normals,
+// reflected velocities, ray-sphere's entry and placed point, as the CPU does
+// them in f64; only the step's small motion d and a rotation by the f32
+// quaternion are f32. An f32 pre-test skips the points far from a collider.
 //
 // Per point and collider, for step s of S (1-based):
 // 1. Poses (§4.4): the step starts at the pose after substep s - 1 and ends at
@@ -23,7 +25,7 @@
 //    p <- c + R n.
 // 3. `reflect` on any other shape (§5.1): if sdf(p_l) - o < 0 at the end pose,
 //    reflect an approaching velocity on the outward normal; the position stays.
-// 4. `project` (§5.3, its steps 1-6, in f32 with a skin):
+// 4. `project` (§5.3, its steps 1-6, sdf evaluations in double-float, with a skin):
 //    4.1 Relative path: p_l = R_end^T (p - t_end), and the step's motion
 //        relative to the collider
 //        d = R_start^T ((p - p0) - (t_end - t_start) + (turn^T - 1)(p - t_end)),
@@ -35,9 +37,8 @@
 //    4.2 Contact if p_l is inside the GPU's collision surface or the path
 //        dips into it. The GPU's surface is the CPU's dilated by one skin,
 //        SKIN_REL scale + SKIN_MIN with scale = |p - t| (for a plane the terms
-//        of n . p): f32 evaluates an sdf to a few ulps of the numbers it
-//        cancels, and with half a skin above that, a point found outside is
-//        outside in exact arithmetic too.
+//        of n . p): it covers a rotation by the f32 quaternion and the f32
+//        metrics, so that a point found outside is outside in any of them.
 //    4.3 Entry and slide (p0_l outside the GPU's surface): the smallest root t
 //        in [0, 1] of sdf(p0_l + t d) - o = 0 on the bracket [0, t_in] (t_in = 1
 //        if the end is inside, else the minimum of the convex sdf along the
