@@ -125,13 +125,13 @@ fn precision_table() {
         // threshold one f32 ulp off, that is the bound (docs/physics.md §3.1).
         let sensitivity = if nudged_runs { rows[0][2].max(rows[0][3]) } else { 0.0 };
         let bound = PAPER_TARGET_M.max(sensitivity);
-        if case.paper && !(d_gpu < bound) {
+        if case.paper && (d_gpu.is_nan() || d_gpu >= bound) {
             failures.push(format!(
                 "{}: GPU {d_gpu:.3e} m from f64 (target {PAPER_TARGET_M:e} m, f64's one-ulp sensitivity {sensitivity:.3e} m)",
                 case.name
             ));
         }
-        if case.name == "paper-static/reflect" && !(d_gpu <= d_f32) {
+        if case.name == "paper-static/reflect" && (d_gpu.is_nan() || d_gpu > d_f32) {
             failures
                 .push(format!("{}: GPU {d_gpu:.3e} m from f64, farther than the CPU f32's {d_f32:.3e} m", case.name));
         }
