@@ -4,9 +4,11 @@
 // collider takes), colliders.rs (`project`, `reflect_on`), shapes.rs (sdf,
 // normal, entry) and collide.rs (the paper's sphere methods).
 //
-// Positions relative to a collider are two-float differences rounded once
-// (`relative_to`), so a point 0.3 m from a collider's reference point is known
-// to f32 resolution at 0.3 m (2e-8 m), not at its 1 m world coordinate.
+// The decisions and responses are in double-float (docs/physics.md §3.1):
+// positions relative to a collider, every sdf and its threshold, normals,
+// reflected velocities, ray-sphere's entry and placed point, as the CPU does
+// them in f64; only the step's small motion d and a rotation by the f32
+// quaternion are f32. An f32 pre-test skips the points far from a collider.
 //
 // Per point and collider, for step s of S (1-based):
 // 1. Poses (§4.4): the step starts at the pose after substep s - 1 and ends at
@@ -23,7 +25,7 @@
 //    p <- c + R n.
 // 3. `reflect` on any other shape (§5.1): if sdf(p_l) - o < 0 at the end pose,
 //    reflect an approaching velocity on the outward normal; the position stays.
-// 4. `project` (§5.3, its steps 1-6, in f32 with a skin):
+// 4. `project` (§5.3, its steps 1-6, sdf evaluations in double-float, with a skin):
 //    4.1 Relative path: p_l = R_end^T (p - t_end), and the step's motion
 //        relative to the collider
 //        d = R_start^T ((p - p0) - (t_end - t_start) + (turn^T - 1)(p - t_end)),
@@ -35,9 +37,8 @@
 //    4.2 Contact if p_l is inside the GPU's collision surface or the path
 //        dips into it. The GPU's surface is the CPU's dilated by one skin,
 //        SKIN_REL scale + SKIN_MIN with scale = |p - t| (for a plane the terms
-//        of n . p): f32 evaluates an sdf to a few ulps of the numbers it
-//        cancels, and with half a skin above that, a point found outside is
-//        outside in exact arithmetic too.
+//        of n . p): it covers a rotation by the f32 quaternion and the f32
+//        metrics, so that a point found outside is outside in any of them.
 //    4.3 Entry and slide (p0_l outside the GPU's surface): the smallest root t
 //        in [0, 1] of sdf(p0_l + t d) - o = 0 on the bracket [0, t_in] (t_in = 1
 //        if the end is inside, else the minimum of the convex sdf along the
@@ -119,14 +120,158 @@ struct ColliderRecord {
     // Bounding radius plus offset: a point farther than this from the
     // translation is outside; negative: unbounded (a plane).
     reach: f32,
-    // Sphere: R = r + o in f64 rounded once (the paper's methods).
+    // How far the collision surface lies outside the core (sphere, capsule:
+    // r + o; box: rounding + o; plane: o), f64 split hi + lo; a sphere's R.
     collision_radius: f32,
+    collision_radius_lo: f32,
+    // R^2 as the CPU rounds it, hi + lo (spheres).
+    radius2: vec2<f32>,
+    // The low part of `motion`.
+    motion_lo: vec3<f32>,
     _pad0: f32,
+    // The low parts of p0 and p1 (the f64 values split hi + lo).
+    p0_lo: vec3<f32>,
     _pad1: f32,
+    p1_lo: vec3<f32>,
     _pad2: f32,
 }
 
 @group(0) @binding(7) var<storage, read> colliders: array<ColliderRecord>;
+
+// ---- Double-float arithmetic (docs/physics.md §3.1) ----
+// A value is hi + lo (|lo| <= ulp(hi) / 2 after renormalising), 48 bits:
+// two-sum for sums, Dekker's two-product for products. Every rounded
+// result that an error term is taken from is multiplied by `params.one`, so
+// that the compiler cannot fold the error term to zero (see two_sum).
+
+// A scalar double-float.
+struct Df1 {
+    hi: f32,
+    lo: f32,
+}
+
+fn df1(x: f32) -> Df1 {
+    return Df1(x, 0.0);
+}
+
+fn two_sum1(a: f32, b: f32) -> Df1 {
+    let s = (a + b) * params.one;
+    let bb = (s - a) * params.one;
+    return Df1(s, (a - (s - bb)) + (b - bb));
+}
+
+// a + b = s + err exactly if |a| >= |b| or a = 0.
+fn fast_two_sum1(a: f32, b: f32) -> Df1 {
+    let s = (a + b) * params.one;
+    return Df1(s, b - (s - a) * params.one);
+}
+
+fn fast_two_sum3(a: vec3<f32>, b: vec3<f32>) -> Df3 {
+    let s = (a + b) * params.one;
+    return Df3(s, b - (s - a) * params.one);
+}
+
+// a b = p + err exactly: Dekker's product on Veltkamp's halves (12 bits
+// each, so every partial product is exact). Not `fma`: lavapipe lowers it to a
+// multiply and an add, which loses err (crates/tela-gpu/tests/double_float.rs).
+fn split_halves1(a: f32) -> Df1 {
+    let c = (4097.0 * a) * params.one;
+    let big = (c - a) * params.one;
+    let hi = (c - big) * params.one;
+    return Df1(hi, a - hi);
+}
+
+fn two_prod1(a: f32, b: f32) -> Df1 {
+    let p = (a * b) * params.one;
+    let x = split_halves1(a);
+    let y = split_halves1(b);
+    return Df1(p, (((x.hi * y.hi - p) + x.hi * y.lo) + x.lo * y.hi) + x.lo * y.lo);
+}
+
+fn split_halves3(a: vec3<f32>) -> Df3 {
+    let c = (4097.0 * a) * params.one;
+    let big = (c - a) * params.one;
+    let hi = (c - big) * params.one;
+    return Df3(hi, a - hi);
+}
+
+fn two_prod3(a: vec3<f32>, b: vec3<f32>) -> Df3 {
+    let p = (a * b) * params.one;
+    let x = split_halves3(a);
+    let y = split_halves3(b);
+    return Df3(p, (((x.hi * y.hi - p) + x.hi * y.lo) + x.lo * y.hi) + x.lo * y.lo);
+}
+
+fn df1_add(a: Df1, b: Df1) -> Df1 {
+    let s = two_sum1(a.hi, b.hi);
+    return fast_two_sum1(s.hi, s.lo + (a.lo + b.lo));
+}
+
+fn df1_neg(a: Df1) -> Df1 {
+    return Df1(-a.hi, -a.lo);
+}
+
+fn df1_mul(a: Df1, b: Df1) -> Df1 {
+    let p = two_prod1(a.hi, b.hi);
+    return fast_two_sum1(p.hi, p.lo + (a.hi * b.lo + a.lo * b.hi));
+}
+
+fn df1_div(a: Df1, b: Df1) -> Df1 {
+    let q = a.hi / b.hi;
+    let p = two_prod1(q, b.hi);
+    let r = ((a.hi - p.hi) - p.lo) + (a.lo - q * b.lo);
+    return fast_two_sum1(q, r / b.hi);
+}
+
+// sqrt of a >= 0 (0 for a <= 0), one Newton correction on f32's root.
+fn df1_sqrt(a: Df1) -> Df1 {
+    if !(a.hi > 0.0) {
+        return df1(0.0);
+    }
+    let s = sqrt(a.hi);
+    let p = two_prod1(s, s);
+    let r = ((a.hi - p.hi) - p.lo) + a.lo;
+    return fast_two_sum1(s, r / (2.0 * s));
+}
+
+fn df3_add(a: Df3, b: Df3) -> Df3 {
+    let s = two_sum(a.hi, b.hi);
+    return fast_two_sum3(s.hi, s.lo + (a.lo + b.lo));
+}
+
+fn df3_sub(a: Df3, b: Df3) -> Df3 {
+    return df3_add(a, Df3(-b.hi, -b.lo));
+}
+
+fn df3_scale(a: Df3, k: Df1) -> Df3 {
+    let p = two_prod3(a.hi, vec3<f32>(k.hi));
+    return fast_two_sum3(p.hi, p.lo + (a.hi * k.lo + a.lo * k.hi));
+}
+
+fn df3_div(a: Df3, k: Df1) -> Df3 {
+    let q = a.hi / k.hi;
+    let p = two_prod3(q, vec3<f32>(k.hi));
+    let r = ((a.hi - p.hi) - p.lo) + (a.lo - q * k.lo);
+    return fast_two_sum3(q, r / k.hi);
+}
+
+// a . b.
+fn df3_dot(a: Df3, b: Df3) -> Df1 {
+    let p = two_prod3(a.hi, b.hi);
+    let s1 = two_sum1(p.hi.x, p.hi.y);
+    let s2 = two_sum1(s1.hi, p.hi.z);
+    let low = (s1.lo + s2.lo) + ((p.lo.x + p.lo.y + p.lo.z) + (dot(a.hi, b.lo) + dot(a.lo, b.hi)));
+    return fast_two_sum1(s2.hi, low);
+}
+
+fn df3_length(a: Df3) -> Df1 {
+    return df1_sqrt(df3_dot(a, a));
+}
+
+// The value rounded to f32.
+fn df3_f32(a: Df3) -> vec3<f32> {
+    return a.hi + a.lo;
+}
 
 // A translation as hi + offset (offset = lo + motion so far).
 struct Centre {
@@ -138,20 +283,6 @@ struct Centre {
 fn relative_to(x: Df3, c: Centre) -> vec3<f32> {
     let d = two_sum(x.hi, -c.hi);
     return d.hi + (d.lo + (x.lo - c.offset));
-}
-
-// b - a of two translations.
-fn centre_difference(b: Centre, a: Centre) -> vec3<f32> {
-    return (b.hi - a.hi) + (b.offset - a.offset);
-}
-
-// The translation after substep s of the frame (0: its start).
-fn translation_at(c: ColliderRecord, s: u32) -> Centre {
-    if s >= params.substeps {
-        return Centre(c.end_hi, c.end_lo);
-    }
-    let f = f32(s) / f32(params.substeps);
-    return Centre(c.start_hi, c.start_lo + c.motion * f);
 }
 
 // q1 q2.
@@ -275,18 +406,19 @@ fn shape_normal(c: ColliderRecord, p: vec3<f32>) -> vec3<f32> {
     return box_normal(p, c.p0);
 }
 
-// sdf - o along p0 + t d.
-fn along(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, t: f32) -> f32 {
-    return shape_sdf(c, p0 + d * t) - o;
+// sdf - o - skin along p0 + t d (p0 double-float, t d exact), in double-float
+// rounded once: the entry is found to f32's resolution of t, not of p0.
+fn along(c: ColliderRecord, p0: Df3, d: vec3<f32>, skin: f32, t: f32) -> f32 {
+    return collision_sdf_df(c, df3_add(p0, two_prod3(d, vec3<f32>(t)))).hi - skin;
 }
 
 // Where along p0 + t d, t in [0, 1], sdf - o is smallest: (t, value).
-fn segment_min(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> vec2<f32> {
+fn segment_min(c: ColliderRecord, p0: Df3, d: vec3<f32>, o: f32) -> vec2<f32> {
     var t = 0.0;
     if c.kind == SHAPE_SPHERE {
         let dd = dot(d, d);
         if dd > 0.0 {
-            t = clamp(-dot(p0, d) / dd, 0.0, 1.0);
+            t = clamp(-dot(df3_f32(p0), d) / dd, 0.0, 1.0);
         }
     } else if c.kind == SHAPE_PLANE {
         t = select(0.0, 1.0, dot(c.p0, d) < 0.0);
@@ -330,7 +462,7 @@ fn segment_min(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> vec2<f
 
 // The root in [lo, hi] with f(lo) >= 0 > f(hi), as the outside end of the
 // final bracket: regula falsi with the Illinois modification, then bisection.
-fn outside_root(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, lo_in: f32, f_lo_in: f32, hi_in: f32, f_hi_in: f32) -> f32 {
+fn outside_root(c: ColliderRecord, p0: Df3, d: vec3<f32>, o: f32, lo_in: f32, f_lo_in: f32, hi_in: f32, f_hi_in: f32) -> f32 {
     var lo = lo_in;
     var f_lo = f_lo_in;
     var hi = hi_in;
@@ -372,7 +504,7 @@ fn outside_root(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32, lo_in: f
 
 // The smallest t in [0, 1] where p0 + t d (p0 outside) meets the surface
 // dilated by o; negative if the segment stays outside.
-fn entry(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> f32 {
+fn entry(c: ColliderRecord, p0: Df3, d: vec3<f32>, o: f32) -> f32 {
     let f0 = along(c, p0, d, o, 0.0);
     if !(f0 >= 0.0) {
         return -1.0;
@@ -395,45 +527,200 @@ fn entry(c: ColliderRecord, p0: vec3<f32>, d: vec3<f32>, o: f32) -> f32 {
     return outside_root(c, p0, d, o, 0.0, f0, hi, f_hi);
 }
 
+// ---- Shapes in double-float (the decisions and normals of steps 3-4) ----
+// The shape's parameters and its surface distance (r + o, rounding + o, o)
+// are the f64 values split hi + lo, so that sdf - o is known to ~1e-15 of the
+// numbers it cancels, as on the CPU.
+
+fn surface_df(c: ColliderRecord) -> Df1 {
+    return Df1(c.collision_radius, c.collision_radius_lo);
+}
+
+fn df3_abs(a: Df3) -> Df3 {
+    return Df3(abs(a.hi), select(a.lo, -a.lo, a.hi < vec3<f32>(0.0)));
+}
+
+// q v q^-1 of a double-float v: exact for the identity, f32's rotation otherwise.
+fn rotate_df(q: vec4<f32>, v: Df3) -> Df3 {
+    return two_sum(rotate(q, v.hi), rotate(q, v.lo));
+}
+
+fn rotate_inv_df(q: vec4<f32>, v: Df3) -> Df3 {
+    return rotate_df(vec4<f32>(-q.xyz, q.w), v);
+}
+
+// The closest point to p of the capsule's axis, a + (b - a) t, on that
+// line to double-float (t itself in f32: an error along the axis changes the
+// distance only in second order).
+fn capsule_axis_point(c: ColliderRecord, p: Df3) -> Df3 {
+    let a = Df3(c.p0, c.p0_lo);
+    let ab = df3_sub(Df3(c.p1, c.p1_lo), a);
+    let abf = df3_f32(ab);
+    let len2 = dot(abf, abf);
+    if len2 <= 0.0 {
+        return a;
+    }
+    let t = clamp(dot(df3_f32(p) - c.p0, abf) / len2, 0.0, 1.0);
+    if t == 0.0 {
+        return a;
+    }
+    if t == 1.0 {
+        return Df3(c.p1, c.p1_lo);
+    }
+    return df3_add(a, df3_scale(ab, df1(t)));
+}
+
+// q = |p| - h of the box core, and its positive part.
+fn box_q_df(c: ColliderRecord, p: Df3) -> Df3 {
+    return df3_sub(df3_abs(p), Df3(c.p0, c.p0_lo));
+}
+
+fn df3_positive(a: Df3) -> Df3 {
+    let keep = a.hi > vec3<f32>(0.0);
+    return Df3(select(vec3<f32>(0.0), a.hi, keep), select(vec3<f32>(0.0), a.lo, keep));
+}
+
+// The larger of two double-floats.
+fn df1_max(a: Df1, b: Df1) -> Df1 {
+    if a.hi > b.hi || (a.hi == b.hi && a.lo >= b.lo) {
+        return a;
+    }
+    return b;
+}
+
+// sdf(p) - o, negative inside the collision surface.
+fn collision_sdf_df(c: ColliderRecord, p: Df3) -> Df1 {
+    let surface = df1_neg(surface_df(c));
+    if c.kind == SHAPE_SPHERE {
+        return df1_add(df3_length(p), surface);
+    }
+    if c.kind == SHAPE_CAPSULE {
+        return df1_add(df3_length(df3_sub(p, capsule_axis_point(c, p))), surface);
+    }
+    if c.kind == SHAPE_PLANE {
+        return df1_add(df3_dot(Df3(c.p0, c.p0_lo), p), surface);
+    }
+    let q = box_q_df(c, p);
+    let inner = df1_max(Df1(q.hi.x, q.lo.x), df1_max(Df1(q.hi.y, q.lo.y), Df1(q.hi.z, q.lo.z)));
+    var core = df3_length(df3_positive(q));
+    if inner.hi < 0.0 {
+        core = inner;
+    }
+    return df1_add(core, surface);
+}
+
+fn df3_normalize(a: Df3) -> Df3 {
+    return df3_div(a, df3_length(a));
+}
+
+// The outward unit normal at (or nearest to) p, in double-float (as shape_normal).
+fn shape_normal_df(c: ColliderRecord, p: Df3) -> Df3 {
+    if c.kind == SHAPE_SPHERE {
+        if df3_f32(p).x == 0.0 && df3_f32(p).y == 0.0 && df3_f32(p).z == 0.0 {
+            return Df3(vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0));
+        }
+        return df3_normalize(p);
+    }
+    if c.kind == SHAPE_CAPSULE {
+        let off = df3_sub(p, capsule_axis_point(c, p));
+        if !(length(df3_f32(off)) > 0.0) {
+            return Df3(any_perpendicular(c.p1 - c.p0), vec3<f32>(0.0));
+        }
+        return df3_normalize(off);
+    }
+    if c.kind == SHAPE_PLANE {
+        return Df3(c.p0, c.p0_lo);
+    }
+    let q = box_q_df(c, p);
+    let sg = vec3<f32>(sign_of(p.hi.x), sign_of(p.hi.y), sign_of(p.hi.z));
+    if max(q.hi.x, max(q.hi.y, q.hi.z)) > 0.0 {
+        let out = df3_positive(q);
+        return df3_normalize(Df3(out.hi * sg, out.lo * sg));
+    }
+    // Inside: the face nearest to p.
+    let n = box_normal(df3_f32(p), c.p0);
+    return Df3(n, vec3<f32>(0.0));
+}
+
+// The translation after substep s in double-float (step 1): the frame's end
+// pose at s = S, else start + motion s / S as the CPU's lerp.
+fn translation_df(c: ColliderRecord, s: u32) -> Df3 {
+    if s >= params.substeps {
+        return Df3(c.end_hi, c.end_lo);
+    }
+    return paper_centre(c, s);
+}
+
 // ---- Responses ----
 
-// v - 2 (v . n) n if v . n < 0, added to v's two floats.
-fn reflect_velocity(v: Df3, n: vec3<f32>) -> Df3 {
-    let vs = v.hi + v.lo;
-    let vn = dot(vs, n);
-    if vn < 0.0 {
-        return add_increment(v, n * (-2.0 * vn));
+// The paper's centre after substep s, start + motion s / S as the CPU
+// computes it in f64 (step 2), in double-float: s / S too, exactly enough.
+fn paper_centre(c: ColliderRecord, s: u32) -> Df3 {
+    let big_s = f32(params.substeps);
+    let f_hi = f32(s) / big_s;
+    let back = two_prod1(f_hi, big_s);
+    let f = Df1(f_hi, ((f32(s) - back.hi) - back.lo) / big_s);
+    return df3_add(Df3(c.start_hi, c.start_lo), df3_scale(Df3(c.motion, c.motion_lo), f));
+}
+
+// v - 2 (v . n) n if v . n < 0, in double-float (n a unit double-float).
+fn reflect_velocity_df(v: Df3, n: Df3) -> Df3 {
+    let vn = df3_dot(v, n);
+    if vn.hi < 0.0 {
+        return df3_add(v, df3_scale(n, Df1(-2.0 * vn.hi, -2.0 * vn.lo)));
     }
     return v;
 }
 
-// Smallest t in [0, 1] with |p0 + t d| = big_r (p0 relative to the centre),
-// from q = -(b + sign(b) sqrt(b^2 - 4ae)) / 2, t = q / a and t = e / q;
-// negative when there is none.
-fn ray_sphere_entry(p0: vec3<f32>, d: vec3<f32>, big_r: f32) -> f32 {
-    let a = dot(d, d);
-    let b = 2.0 * dot(d, p0);
-    let e = dot(p0, p0) - big_r * big_r;
+// |q|^2 - r2, in double-float, rounded to f32 (its sign and size).
+fn sphere_excess(q: Df3, r2: Df1) -> f32 {
+    return df1_add(df3_dot(q, q), df1_neg(r2)).hi;
+}
+
+// Step 2's entry parameter: the smallest t in [0, 1] with |p0 + t d| = R
+// (p0 relative to the centre) from the stable roots
+// q = -(b + sign(b) sqrt(b^2 - 4ae)) / 2, t = q / a and t = e / q, in f32 but
+// for e = |p0|^2 - R^2, which cancels and is taken in double-float; then one
+// Newton step on the double-float |p0 + t d|^2 - R^2. Negative when none.
+fn ray_sphere_entry_df(p0: Df3, d: Df3, r2: Df1) -> Df1 {
+    let df = df3_f32(d);
+    let a = dot(df, df);
+    let b = 2.0 * dot(df, df3_f32(p0));
+    let e = sphere_excess(p0, r2);
     let disc = b * b - 4.0 * a * e;
     if !(a > 0.0) || disc < 0.0 {
-        return -1.0;
+        return df1(-1.0);
     }
     let sign_b = select(-1.0, 1.0, b >= 0.0);
     let q = -(b + sign_b * sqrt(disc)) * 0.5;
     if q == 0.0 {
-        return -1.0;
+        return df1(-1.0);
     }
     let t0 = q / a;
     let t1 = e / q;
     let lo = min(t0, t1);
     let hi = max(t0, t1);
+    var t = -1.0;
     if lo >= 0.0 && lo <= 1.0 {
-        return lo;
+        t = lo;
+    } else if hi >= 0.0 && hi <= 1.0 {
+        t = hi;
+    } else {
+        return df1(-1.0);
     }
-    if hi >= 0.0 && hi <= 1.0 {
-        return hi;
+    let at = df3_add(p0, df3_scale(d, df1(t)));
+    let slope = 2.0 * dot(df3_f32(at), df);
+    if slope != 0.0 {
+        let step = sphere_excess(at, r2) / slope;
+        // The correction is a rounding's worth: it stays within [0, 1] but at its ends.
+        if abs(step) < 1e-3 {
+            let tt = two_sum1(t, -step);
+            if tt.hi >= 0.0 && tt.hi <= 1.0 {
+                return tt;
+            }
+        }
     }
-    return -1.0;
+    return df1(t);
 }
 
 // A point's state around its step.
@@ -442,101 +729,108 @@ struct Contact {
     v: Df3,
 }
 
-// Step 2: the paper's methods on a sphere.
+// Step 2: the paper's methods on a sphere, in double-float: relative
+// position x - c, the test |x - c|^2 < R^2 (R^2 as the CPU rounds it), the
+// normal, the reflected velocity, the entry and the placed point. An f32
+// pre-test with a margin far above its rounding skips the far points.
 fn collide_paper_sphere(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
-    let centre = Centre(c.start_hi, c.start_lo + c.motion * (f32(s) / f32(params.substeps)));
+    let centre = paper_centre(c, s);
+    let rel = df3_sub(x, centre);
     let big_r = c.collision_radius;
-    let rel = relative_to(x, centre);
-    let dist2 = dot(rel, rel);
-    if !(dist2 < big_r * big_r) {
+    let near = df3_f32(rel);
+    if !(dot(near, near) < big_r * big_r * (1.0 + 1e-5)) {
+        return out;
+    }
+    let r2 = Df1(c.radius2.x, c.radius2.y);
+    let dist2 = df3_dot(rel, rel);
+    if !(df1_add(dist2, df1_neg(r2)).hi < 0.0) {
         return out;
     }
     if c.response == RESPONSE_REFLECT {
-        let dist = sqrt(dist2);
-        if dist > 0.0 {
-            out.v = reflect_velocity(v, rel * (1.0 / dist));
+        let dist = df1_sqrt(dist2);
+        if dist.hi > 0.0 {
+            out.v = reflect_velocity_df(v, df3_div(rel, dist));
         }
         return out;
     }
-    // The step's motion as a two-float difference: exact to f32 at its own size.
-    let d = (x.hi - x0.hi) + (x.lo - x0.lo);
-    let p0 = relative_to(x0, centre);
-    let t = ray_sphere_entry(p0, d, big_r);
-    var hit: vec3<f32>;
-    if t >= 0.0 {
-        hit = p0 + d * t;
+    let p0 = df3_sub(x0, centre);
+    let t = ray_sphere_entry_df(p0, df3_sub(x, x0), r2);
+    var hit: Df3;
+    if t.hi >= 0.0 {
+        hit = df3_add(p0, df3_scale(df3_sub(x, x0), t));
     } else {
-        let dist = sqrt(dist2);
+        let dist = df1_sqrt(dist2);
         // A point exactly at the centre has no radial direction: push it up.
-        var n = vec3<f32>(0.0, 1.0, 0.0);
-        if dist > 0.0 {
-            n = rel * (1.0 / dist);
+        var n = Df3(vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0));
+        if dist.hi > 0.0 {
+            n = df3_div(rel, dist);
         }
-        hit = n * big_r;
+        hit = df3_scale(n, Df1(c.collision_radius, c.collision_radius_lo));
     }
-    let placed = two_sum(centre.hi, hit);
-    out.x = two_sum(placed.hi, placed.lo + centre.offset);
-    out.v = reflect_velocity(v, hit * (1.0 / length(hit)));
+    out.x = df3_add(centre, hit);
+    out.v = reflect_velocity_df(v, df3_div(hit, df3_length(hit)));
     return out;
 }
 
-// Step 3: reflect on any shape, at the step's end pose.
+// Step 3: reflect on any shape, at the step's end pose, in double-float:
+// the local position, the test sdf - o < 0, the normal and the reflection.
 fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
-    let rel = relative_to(x, translation_at(c, s));
-    if c.reach >= 0.0 && !(dot(rel, rel) <= c.reach * c.reach) {
+    let rel = df3_sub(x, translation_df(c, s));
+    let near = df3_f32(rel);
+    if c.reach >= 0.0 && !(dot(near, near) <= c.reach * c.reach) {
         return v;
     }
     let q = rotation_at(c, s);
-    let l = rotate_inv(q, rel);
+    let l = rotate_inv_df(q, rel);
     // A NaN position is not a contact.
-    if !(shape_sdf(c, l) - c.offset < 0.0) {
+    if !(collision_sdf_df(c, l).hi < 0.0) {
         return v;
     }
-    return reflect_velocity(v, rotate(q, shape_normal(c, l)));
+    return reflect_velocity_df(v, rotate_df(q, shape_normal_df(c, l)));
 }
 
 // Step 4: project.
 fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
-    let t_end = translation_at(c, s);
-    let t_start = translation_at(c, s - 1u);
-    let rel1 = relative_to(x, t_end);
+    let t_end = translation_df(c, s);
+    let t_start = translation_df(c, s - 1u);
+    let rel1 = df3_sub(x, t_end);
+    let rel1f = df3_f32(rel1);
     let dx = (x.hi - x0.hi) + (x.lo - x0.lo);
-    let moved = centre_difference(t_end, t_start);
+    let moved = df3_f32(df3_sub(t_end, t_start));
     let angle = c.turn.w / f32(params.substeps);
     // 4.1, the pre-test: |d| <= |dx| + |moved| + |angle| |rel1|.
-    let far = length(rel1);
+    let far = length(rel1f);
     if c.reach >= 0.0 && far - length(dx) - length(moved) - abs(angle) * far > c.reach {
         return out;
     }
     let q_end = rotation_at(c, s);
     let q_start = rotation_at(c, s - 1u);
-    // 4.1.
-    let l1 = rotate_inv(q_end, rel1);
-    let d = rotate_inv(q_start, dx - moved + turn_minus_one(c.turn.xyz, -angle, rel1));
-    let l0 = l1 - d;
+    // 4.1, p_l in double-float, d (small) in f32.
+    let l1 = rotate_inv_df(q_end, rel1);
+    let d = rotate_inv(q_start, dx - moved + turn_minus_one(c.turn.xyz, -angle, rel1f));
+    let l0 = df3_sub(l1, Df3(d, vec3<f32>(0.0)));
     // 4.2.
     var scale = far;
     if c.kind == SHAPE_PLANE {
         // n . p cancels only the terms it sums (a floor's height is known far below ulp(|p|)).
-        scale = dot(abs(c.p0), abs(l1));
+        scale = dot(abs(c.p0), abs(df3_f32(l1)));
     }
     let skin = SKIN_REL * scale + SKIN_MIN;
-    let o = c.offset + skin;
-    let f0 = along(c, l0, d, o, 0.0);
-    let f1 = shape_sdf(c, l1) - o;
+    let f0 = along(c, l0, d, skin, 0.0);
+    let f1 = collision_sdf_df(c, l1).hi - skin;
     var shift: vec3<f32>;
     if f0 >= -2.0 * skin && (f0 >= 0.0 || f1 < 0.0) {
         // 4.3, from outside or from within the skin (touching: entry at t = 0).
         var t = 0.0;
         if f0 >= 0.0 {
-            t = entry(c, l0, d, o);
+            t = entry(c, l0, d, skin);
             if t < 0.0 {
                 return out;
             }
         }
-        let n = shape_normal(c, l0 + d * t);
+        let n = shape_normal(c, df3_f32(l0) + d * t);
         let r = d * (1.0 - t);
         let rn = dot(r, n);
         let rt = r - n * rn;
@@ -548,37 +842,39 @@ fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contac
         shift = -(n * rn) - rt * lost;
     } else if f1 < 0.0 {
         // 4.4.
-        shift = -shape_normal(c, l1) * f1;
+        shift = -shape_normal(c, df3_f32(l1)) * f1;
     } else {
         return out;
     }
-    // 4.5.
+    // 4.5, the check in double-float.
     var xn = add_increment(x, rotate(q_end, shift));
     var l = l1;
     for (var k = 0u; k < 5u; k++) {
-        l = rotate_inv(q_end, relative_to(xn, t_end));
-        let out_by = shape_sdf(c, l) - c.offset;
+        l = rotate_inv_df(q_end, df3_sub(xn, t_end));
+        let out_by = collision_sdf_df(c, l).hi;
         if out_by >= 0.5 * skin || k == 4u {
             break;
         }
         let push = (skin - out_by) * f32(1u << k);
-        xn = add_increment(xn, rotate(q_end, shape_normal(c, l) * push));
+        xn = add_increment(xn, rotate(q_end, shape_normal(c, df3_f32(l)) * push));
     }
     out.x = xn;
-    // 4.6.
-    let n = rotate(q_end, shape_normal(c, l));
-    let vc = (moved + turn_minus_one(c.turn.xyz, angle, rotate(q_start, l))) * (1.0 / params.dt);
-    let rel_v = (v.hi + v.lo) - vc;
-    let vn = dot(rel_v, n);
-    if vn < 0.0 {
-        let vt = rel_v - n * vn;
+    // 4.6, the normal part in double-float.
+    let lf = df3_f32(l);
+    let n = rotate_df(q_end, shape_normal_df(c, l));
+    let vc = (moved + turn_minus_one(c.turn.xyz, angle, rotate(q_start, lf))) * (1.0 / params.dt);
+    let rel_v = df3_sub(v, Df3(vc, vec3<f32>(0.0)));
+    let vn = df3_dot(rel_v, n);
+    if vn.hi < 0.0 {
+        let vt = df3_f32(rel_v) - n.hi * vn.hi;
         let speed = length(vt);
-        let dvn = (1.0 + c.restitution) * -vn;
+        let dvn = (1.0 + c.restitution) * -vn.hi;
         var lost = 1.0;
         if speed > 0.0 {
             lost = min(1.0, c.friction * dvn / speed);
         }
-        out.v = add_increment(v, -(vt * lost) - n * (vn * (1.0 + c.restitution)));
+        let normal = df3_scale(n, df1_mul(vn, Df1(-(1.0 + c.restitution), 0.0)));
+        out.v = add_increment(df3_add(v, normal), -(vt * lost));
     }
     return out;
 }
