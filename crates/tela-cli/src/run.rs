@@ -118,18 +118,26 @@ struct Figures {
     #[serde(with = "bits")]
     face_depth: f64,
     inside: u64,
+    #[serde(with = "bits", default)]
+    face_depth_swept: f64,
 }
 
 impl Figures {
     fn add(&mut self, c: &ContactFigures) {
         let w = self.contact().worst(*c);
-        *self = Figures { point_depth: w.max_point_depth_m, face_depth: w.max_face_depth_m, inside: w.points_inside };
+        *self = Figures {
+            point_depth: w.max_point_depth_m,
+            face_depth: w.max_face_depth_m,
+            inside: w.points_inside,
+            face_depth_swept: w.max_face_depth_swept_m,
+        };
     }
     fn contact(self) -> ContactFigures {
         ContactFigures {
             max_point_depth_m: self.point_depth,
             max_face_depth_m: self.face_depth,
             points_inside: self.inside,
+            max_face_depth_swept_m: self.face_depth_swept,
         }
     }
 }
@@ -385,6 +393,7 @@ fn execute(job: Job) -> Result<(), Failure> {
                 "radius_offset_m": c.contact.offset,
                 "max_point_depth_m": w.point_depth,
                 "max_face_depth_m": w.face_depth,
+                "max_face_depth_swept_m": w.face_depth_swept,
                 "max_points_inside": w.inside,
             })
         }).collect::<Vec<_>>(),

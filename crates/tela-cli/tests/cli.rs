@@ -72,7 +72,8 @@ fn run_writes_metrics_mesh_and_record() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain"
+        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain,\
+         max_face_depth_swept_m"
     );
     assert_eq!(lines.len(), 4);
     assert!(lines[1].starts_with("1,0.000250000,"), "{}", lines[1]);

@@ -91,6 +91,8 @@ pub struct ContactModel {
     pub restitution: f64,
     /// `mu` >= 0.
     pub friction: f64,
+    /// Face-aware contact after the point response (docs/physics.md §9).
+    pub faces: bool,
 }
 
 /// A collider's motion state between frames (the paper's lerp carries one).
@@ -161,7 +163,13 @@ impl Collider {
     pub fn from_params(name: String, p: &ColliderParams, structural_rest_m: f64) -> Collider {
         let (shape, base) = shape_and_pose(p);
         let offset = if p.radius_offset.unwrap_or(true) { collider_offset(&shape, structural_rest_m) } else { 0.0 };
-        let contact = ContactModel { response: p.response, offset, restitution: p.restitution, friction: p.friction };
+        let contact = ContactModel {
+            response: p.response,
+            offset,
+            restitution: p.restitution,
+            friction: p.friction,
+            faces: p.faces,
+        };
         let (lerp_target, lerp_other) = match &p.motion {
             Motion::Lerp { target_m, .. } => (*target_m, base.translation),
             _ => (base.translation, base.translation),
@@ -384,6 +392,14 @@ pub fn project(
     let x = end.apply(local);
     // The collider's velocity at the contact, from the point's two placements.
     let vc = (x - start.apply(local)) / dt;
+    Some((x, contact_velocity(c, n, v, vc)))
+}
+
+/// The velocity after contact (docs/physics.md §5): relative to the
+/// collider's velocity `vc` at the contact, an approaching normal part
+/// becomes `-e v_n` and the tangential speed drops by `mu (1 + e) |v_n|`,
+/// never reversing; `n` is the outward unit normal.
+pub fn contact_velocity(c: &ContactModel, n: DVec3, v: DVec3, vc: DVec3) -> DVec3 {
     let rel = v - vc;
     let vn = rel.dot(n);
     let rel = if vn < 0.0 {
@@ -395,7 +411,7 @@ pub fn project(
     } else {
         rel
     };
-    Some((x, vc + rel))
+    vc + rel
 }
 
 /// How far outside the collision surface `project` leaves a point, in m: far
@@ -440,7 +456,7 @@ mod tests {
         ColliderFrame {
             kind: ShapeKind::Plane,
             shape: Shape::Plane { normal: DVec3::Y },
-            contact: ContactModel { response: Response::Project, offset: 0.0, restitution, friction },
+            contact: ContactModel { response: Response::Project, offset: 0.0, restitution, friction, faces: false },
             start: Pose::default(),
             end: Pose::default(),
         }
@@ -474,7 +490,13 @@ mod tests {
         let f = ColliderFrame {
             kind: ShapeKind::Sphere,
             shape: Shape::Sphere { radius: 0.3 },
-            contact: ContactModel { response: Response::Project, offset: 0.0, restitution: 0.0, friction: 0.0 },
+            contact: ContactModel {
+                response: Response::Project,
+                offset: 0.0,
+                restitution: 0.0,
+                friction: 0.0,
+                faces: false,
+            },
             start: Pose::new(DVec3::new(0.0, 0.0, 0.0), DQuat::IDENTITY),
             end: Pose::new(DVec3::new(0.0, 0.01, 0.0), DQuat::IDENTITY),
         };

@@ -25,6 +25,7 @@ mod cpu;
 mod error;
 mod export;
 mod fabric;
+mod faces;
 mod metrics;
 mod real;
 mod scene;
@@ -36,8 +37,8 @@ pub use backend_kind::BackendKind;
 pub use checkpoint::{Checkpoint, CheckpointError, CheckpointSettings, CHECKPOINT_FILE, CHECKPOINT_FORMAT};
 pub use collide::{radius_offset, ray_sphere_entry, reflect_velocity, respond, Contact};
 pub use colliders::{
-    collider_offset, euler_xyz_deg, project, scene_colliders, Collider, ColliderAt, ColliderFrame, ColliderState,
-    ContactModel, Pose,
+    collider_offset, contact_velocity, euler_xyz_deg, project, scene_colliders, Collider, ColliderAt, ColliderFrame,
+    ColliderState, ContactModel, Pose,
 };
 pub use cpu::{
     cpu_backend, cpu_backend_with, cpu_name, flush_subnormals_on_this_thread, flushes_subnormals, CpuBackend,
@@ -46,6 +47,9 @@ pub use cpu::{
 pub use error::{SceneError, SolverError};
 pub use export::{vertex_normals, write_obj};
 pub use fabric::{Fabric, Family, SpringKind};
+pub use faces::{
+    face_samples, face_thickness, FacePass, FaceTopology, FACE_BISECTIONS, FACE_ITERATIONS, MAX_FACE_SAMPLES,
+};
 pub use metrics::{
     closest_point_on_triangle, compute as compute_metrics, contact_figures, ContactFigures, FrameMetrics,
 };
@@ -54,7 +58,10 @@ pub use scene::{
     ClothParams, ColliderParams, CollisionParams, Integrator, Invalid, Motion, Plane, Response, Scene, ShapeKind,
     SolverParams, SphereParams, SpringFamilyParams, SpringParams, PRESETS,
 };
-pub use shapes::{closest_on_segment, segment_segment_distance, segment_triangle_distance, Shape};
+pub use shapes::{
+    closest_on_segment, closest_point_on_triangle_weights, segment_segment_closest, segment_segment_distance,
+    segment_triangle_closest, segment_triangle_distance, Shape,
+};
 pub use simulation::{
     check_blow_up, Backend, BackendInfo, PointState, Precision, Simulation, SolverInfo, State, BLOW_UP_STRAIN,
 };

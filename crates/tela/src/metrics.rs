@@ -3,6 +3,13 @@
 //! - `max_point_depth_m`: deepest mass point inside the true radius `r`, 0 if none.
 //! - `max_face_depth_m`: `r` minus the distance from the centre to the nearest
 //!   point of each cloth triangle, max over triangles, 0 if none reaches inside.
+//! - `max_face_depth_swept_m`: the deepest any triangle reached inside during
+//!   the frame: each step's triangles (after its contact responses) against
+//!   that step's collider pose, the frame's end included, so a face that
+//!   passes through a thin collider and out again within a frame shows. The
+//!   CPU backend computes it at every step, in f64 (docs/physics.md §9);
+//!   a backend that does not compute it reports NaN. [`compute`] alone sees only
+//!   the end of the frame and gives `max_face_depth_m`.
 //! - `points_inside`: points with `|p - c| < r`.
 //! - `kinetic_j`: `sum m |v|^2 / 2`.
 //! - `potential_j`: gravitational `-sum m g . p` plus elastic `sum k (|p_i - p_j| - l)^2 / 2`.
@@ -26,16 +33,34 @@ pub struct ContactFigures {
     pub max_face_depth_m: f64,
     /// Points inside the true surface.
     pub points_inside: u64,
+    /// Deepest point of any cloth triangle inside the true surface at any
+    /// step of the frame, m (0 if none; NaN where the backend does not compute it).
+    #[serde(default = "not_computed")]
+    pub max_face_depth_swept_m: f64,
+}
+
+fn not_computed() -> f64 {
+    f64::NAN
 }
 
 impl ContactFigures {
-    /// The worse of two, figure by figure.
+    /// The worse of two, figure by figure (a NaN swept depth, not computed, stays NaN).
     pub fn worst(self, o: ContactFigures) -> ContactFigures {
         ContactFigures {
             max_point_depth_m: self.max_point_depth_m.max(o.max_point_depth_m),
             max_face_depth_m: self.max_face_depth_m.max(o.max_face_depth_m),
             points_inside: self.points_inside.max(o.points_inside),
+            max_face_depth_swept_m: nan_max(self.max_face_depth_swept_m, o.max_face_depth_swept_m),
         }
+    }
+}
+
+/// The larger of two, NaN if either is NaN (not computed).
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
 }
 
@@ -61,6 +86,10 @@ pub struct FrameMetrics {
     pub max_strain: f64,
     /// Every position and velocity is finite.
     pub finite: bool,
+    /// Deepest point of any cloth triangle inside any collider's true surface
+    /// at any step of the frame, m (NaN where the backend does not compute it).
+    #[serde(default = "not_computed")]
+    pub max_face_depth_swept_m: f64,
     /// Per collider, in the scene's order.
     #[serde(default)]
     pub colliders: Vec<ContactFigures>,
@@ -69,12 +98,13 @@ pub struct FrameMetrics {
 impl FrameMetrics {
     /// The header of `metrics.csv`.
     pub const CSV_HEADER: &'static str =
-        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain";
+        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain,\
+         max_face_depth_swept_m";
 
     /// One row of `metrics.csv`.
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{:.9},{:.6e},{:.6e},{},{:.9e},{:.9e},{:.6e}",
+            "{},{:.9},{:.6e},{:.6e},{},{:.9e},{:.9e},{:.6e},{:.6e}",
             self.frame,
             self.time_s,
             self.max_point_depth_m,
@@ -82,7 +112,8 @@ impl FrameMetrics {
             self.points_inside,
             self.kinetic_j,
             self.potential_j,
-            self.max_strain
+            self.max_strain,
+            self.max_face_depth_swept_m
         )
     }
 
@@ -91,6 +122,7 @@ impl FrameMetrics {
         self.max_point_depth_m = per.iter().map(|c| c.max_point_depth_m).fold(0.0, f64::max);
         self.max_face_depth_m = per.iter().map(|c| c.max_face_depth_m).fold(0.0, f64::max);
         self.points_inside = per.iter().map(|c| c.points_inside).sum();
+        self.max_face_depth_swept_m = per.iter().map(|c| c.max_face_depth_swept_m).fold(0.0, nan_max);
         self.colliders = per;
     }
 }
@@ -164,7 +196,13 @@ pub fn contact_figures(fabric: &Fabric, pos: &[[f64; 3]], c: &ColliderAt) -> Con
     } else {
         fabric.triangles().map(face_depth).fold(f64::NEG_INFINITY, f64::max)
     };
-    ContactFigures { max_point_depth_m, max_face_depth_m: deepest.max(0.0), points_inside }
+    // The end of the frame only: a backend that steps sets the swept depth (NaN: not computed).
+    ContactFigures {
+        max_point_depth_m,
+        max_face_depth_m: deepest.max(0.0),
+        points_inside,
+        max_face_depth_swept_m: f64::NAN,
+    }
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

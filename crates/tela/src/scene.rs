@@ -23,6 +23,7 @@
 //! | `solver.gravity_m_s2` | m/s^2 | [0, -9.80665, 0] | gravity |
 //! | `collision.response` | - | `"ray-sphere"` | the `[sphere]`'s response: `"reflect"` (paper method 1), `"ray-sphere"` (method 2) or `"project"` |
 //! | `collision.radius_offset` | - | true | grow the `[sphere]`'s collision radius by `o = sqrt(r^2 + l^2/2) - r` |
+//! | `collision.faces` | - | false | the `[sphere]` keeps every cloth triangle outside, not only the points (see `collider.faces`) |
 //! | `sphere.center_m` | m | [0, 0.5, 0] | sphere centre at frame 0 |
 //! | `sphere.radius_m` | m | 0.3 | true radius `r` |
 //! | `sphere.motion` | - | `{ kind = "static" }` | see `collider.motion` |
@@ -41,6 +42,7 @@
 //! | `collider.radius_offset` | - | true | grow the collision surface by the radius offset: `o = sqrt(r^2 + l^2/2) - r` for spheres and capsules, the same with `r = rounding_m` for a rounded box, 0 for planes and sharp boxes |
 //! | `collider.restitution` | - | 0 | `e` in [0, 1]: the normal relative speed after contact is `e` times that before (`project`) |
 //! | `collider.friction` | - | 0 | Coulomb `mu` >= 0: the tangential relative speed drops by `mu` times the normal speed change (`project`) |
+//! | `collider.faces` | - | false | face-aware contact (docs/physics.md §9): after the point response of each step, push every cloth triangle that reaches inside the true surface, or passed through it during the step, back out |
 //! | `collider.motion` | - | `{ kind = "static" }` | `{ kind = "lerp", ... }` or `{ kind = "keyframes", ... }` |
 //! | `*.motion.target_m` | m | [0, 0.5, -0.5] | lerp: where the reference point (centre, capsule midpoint, plane point) goes |
 //! | `*.motion.factor` | 1/frame | 0.003 | lerp: per-frame factor toward the target |
@@ -319,12 +321,19 @@ pub struct CollisionParams {
     pub response: Response,
     /// Grow the collision radius by the offset of eq. (13) (default: true).
     pub radius_offset: bool,
+    /// Keep every cloth triangle outside the sphere, not only the points (default: false).
+    #[serde(skip_serializing_if = "is_false")]
+    pub faces: bool,
 }
 
 impl Default for CollisionParams {
     fn default() -> Self {
-        Self { response: Response::RaySphere, radius_offset: true }
+        Self { response: Response::RaySphere, radius_offset: true, faces: false }
     }
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// `[sphere]`: the original format's one sphere collider.
@@ -458,6 +467,9 @@ pub struct ColliderParams {
     /// Coulomb friction `mu` >= 0 (default: 0).
     #[serde(default)]
     pub friction: f64,
+    /// Face-aware contact: keep every cloth triangle outside (default: false).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub faces: bool,
     /// Motion (default: static).
     #[serde(default)]
     pub motion: Motion,
@@ -486,6 +498,7 @@ impl ColliderParams {
             radius_offset: None,
             restitution: 0.0,
             friction: 0.0,
+            faces: false,
             motion: Motion::Static,
         }
     }
@@ -766,6 +779,7 @@ impl Scene {
             let mut p = ColliderParams::sphere(s.center_m, s.radius_m);
             p.response = self.collision.response;
             p.radius_offset = Some(self.collision.radius_offset);
+            p.faces = self.collision.faces;
             p.motion = s.motion.clone();
             ("sphere".to_string(), p)
         });
@@ -785,6 +799,14 @@ impl Scene {
             if response != Response::RaySphere || c.shape == ShapeKind::Sphere {
                 c.response = response;
             }
+        }
+    }
+
+    /// Switches face-aware contact (docs/physics.md §9) of every collider on or off.
+    pub fn set_faces_all(&mut self, on: bool) {
+        self.collision.faces = on;
+        for c in &mut self.colliders {
+            c.faces = on;
         }
     }
 

@@ -145,24 +145,56 @@ impl Shape {
     /// How deep the triangle `abc` reaches inside the true surface: the largest
     /// `-sdf` over its points (0 or negative when it stays outside).
     pub fn triangle_depth(&self, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+        self.triangle_deepest(a, b, c).0
+    }
+
+    /// [`Shape::triangle_depth`] and where it is reached: the barycentric
+    /// weights `[w_a, w_b, w_c]` of the triangle's deepest point (for a
+    /// triangle outside, its point nearest to the surface).
+    pub fn triangle_deepest(&self, a: DVec3, b: DVec3, c: DVec3) -> (f64, [f64; 3]) {
         match *self {
             Shape::Sphere { radius } => {
-                let q = closest_point_on_triangle(DVec3::ZERO, a, b, c);
-                radius - q.length()
+                let (q, w) = closest_point_on_triangle_weights(DVec3::ZERO, a, b, c);
+                (radius - q.length(), w)
             }
-            Shape::Plane { normal } => -(normal.dot(a).min(normal.dot(b)).min(normal.dot(c))),
-            Shape::Capsule { a: s0, b: s1, radius } => radius - segment_triangle_distance(s0, s1, a, b, c),
+            Shape::Plane { normal } => {
+                let (da, db, dc) = (normal.dot(a), normal.dot(b), normal.dot(c));
+                let w = if da <= db && da <= dc {
+                    [1.0, 0.0, 0.0]
+                } else if db <= dc {
+                    [0.0, 1.0, 0.0]
+                } else {
+                    [0.0, 0.0, 1.0]
+                };
+                (-(da.min(db).min(dc)), w)
+            }
+            Shape::Capsule { a: s0, b: s1, radius } => {
+                let (d, w) = segment_triangle_closest(s0, s1, a, b, c);
+                (radius - d, w)
+            }
             Shape::Box { half, rounding } => {
                 let core = half - DVec3::splat(rounding);
-                let inside = box_triangle_inside_depth(core, a, b, c);
+                let (inside, u, v) = box_triangle_inside_depth(core, a, b, c);
                 if inside > 0.0 || rounding == 0.0 {
-                    inside + rounding
+                    (inside + rounding, [1.0 - u - v, u, v])
                 } else {
                     // Outside the core box: the convex distance to it, minimised over the triangle.
                     let dist = |u: f64, v: f64| box_core_sdf(a + (b - a) * u + (c - a) * v, core);
-                    rounding - golden_min_triangle(dist)
+                    let (d, u, v) = golden_min_triangle(dist);
+                    (rounding - d, [1.0 - u - v, u, v])
                 }
             }
+        }
+    }
+
+    /// Distance from `p` to the shape's core (the centre of a sphere, the
+    /// axis of a capsule), where the normal is undefined; infinite for shapes
+    /// whose normal is defined everywhere (planes, boxes).
+    pub fn core_distance(&self, p: DVec3) -> f64 {
+        match *self {
+            Shape::Sphere { .. } => p.length(),
+            Shape::Capsule { a, b, .. } => (p - closest_on_segment(p, a, b)).length(),
+            Shape::Plane { .. } | Shape::Box { .. } => f64::INFINITY,
         }
     }
 }
@@ -272,23 +304,24 @@ fn golden_min(f: impl Fn(f64) -> f64) -> f64 {
     [0.0, mid, 1.0].into_iter().min_by(|&a, &b| f(a).total_cmp(&f(b))).unwrap_or(mid)
 }
 
-/// Minimum value of a convex `f(u, v)` over the triangle `u, v >= 0, u + v <= 1`.
-fn golden_min_triangle(f: impl Fn(f64, f64) -> f64) -> f64 {
-    let inner = |u: f64| {
+/// Minimum value of a convex `f(u, v)` over the triangle `u, v >= 0, u + v <= 1`, and where.
+fn golden_min_triangle(f: impl Fn(f64, f64) -> f64) -> (f64, f64, f64) {
+    let best_v = |u: f64| {
         let span = 1.0 - u;
-        let v = golden_min(|s| f(u, s * span)) * span;
-        f(u, v)
+        golden_min(|s| f(u, s * span)) * span
     };
-    let u = golden_min(inner);
-    inner(u)
+    let u = golden_min(|u| f(u, best_v(u)));
+    let v = best_v(u);
+    (f(u, v), u, v)
 }
 
 /// Largest `min_k (h_k - |p_k|)` over the triangle: how deep its deepest point
 /// is inside the box `|p_k| <= h_k` (negative if none is inside). The depth is
 /// the minimum of six linear functions over the triangle, a concave function,
 /// so its maximum is at a vertex, where two of them cross on an edge, or where
-/// three meet inside: those candidates are checked exactly.
-fn box_triangle_inside_depth(h: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+/// three meet inside: those candidates are checked exactly. Returns the depth
+/// and its point's `(u, v)` (the point `a + (b - a) u + (c - a) v`).
+fn box_triangle_inside_depth(h: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
     // Each face k: depth_k(p) = h_axis - s p_axis, linear in the barycentrics (u, v).
     let faces: [(usize, f64); 6] = [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0)];
     let at = |p: DVec3, (k, s): (usize, f64)| h[k] - s * p[k];
@@ -302,7 +335,16 @@ fn box_triangle_inside_depth(h: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
         let c0 = at(a, f);
         (c0, at(b, f) - c0, at(c, f) - c0)
     };
-    let mut best = depth(0.0, 0.0).max(depth(1.0, 0.0)).max(depth(0.0, 1.0));
+    let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+    let mut consider = |u: f64, v: f64| {
+        let d = depth(u, v);
+        if d > best.0 {
+            best = (d, u, v);
+        }
+    };
+    consider(0.0, 0.0);
+    consider(1.0, 0.0);
+    consider(0.0, 1.0);
     let edges = [((0.0, 0.0), (1.0, 0.0)), ((1.0, 0.0), (0.0, 1.0)), ((0.0, 1.0), (0.0, 0.0))];
     for i in 0..6 {
         for j in i + 1..6 {
@@ -317,7 +359,7 @@ fn box_triangle_inside_depth(h: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
                 if (g0 - g1).abs() > 0.0 {
                     let s = g0 / (g0 - g1);
                     if (0.0..=1.0).contains(&s) {
-                        best = best.max(depth(u0 + (u1 - u0) * s, v0 + (v1 - v0) * s));
+                        consider(u0 + (u1 - u0) * s, v0 + (v1 - v0) * s);
                     }
                 }
             }
@@ -330,7 +372,7 @@ fn box_triangle_inside_depth(h: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
                 if det.abs() > 1e-300 {
                     let (u, v) = ((r1 * b2 - r2 * b1) / det, (a1 * r2 - a2 * r1) / det);
                     if u >= 0.0 && v >= 0.0 && u + v <= 1.0 {
-                        best = best.max(depth(u, v));
+                        consider(u, v);
                     }
                 }
             }
@@ -341,44 +383,59 @@ fn box_triangle_inside_depth(h: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
 
 /// Nearest point of triangle `abc` to `p` (Ericson, Real-Time Collision Detection, 5.1.5).
 pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    closest_point_on_triangle_weights(p, a, b, c).0
+}
+
+/// [`closest_point_on_triangle`] and its barycentric weights `[w_a, w_b, w_c]`.
+pub fn closest_point_on_triangle_weights(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, [f64; 3]) {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
+        return (a, [1.0, 0.0, 0.0]);
     }
     let bp = p - b;
     let (d3, d4) = (ab.dot(bp), ac.dot(bp));
     if d3 >= 0.0 && d4 <= d3 {
-        return b;
+        return (b, [0.0, 1.0, 0.0]);
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
+        let t = d1 / (d1 - d3);
+        return (a + ab * t, [1.0 - t, t, 0.0]);
     }
     let cp = p - c;
     let (d5, d6) = (ab.dot(cp), ac.dot(cp));
     if d6 >= 0.0 && d5 <= d6 {
-        return c;
+        return (c, [0.0, 0.0, 1.0]);
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
+        let t = d2 / (d2 - d6);
+        return (a + ac * t, [1.0 - t, 0.0, t]);
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+        let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (c - b) * t, [0.0, 1.0 - t, t]);
     }
     let denom = 1.0 / (va + vb + vc);
-    a + ab * (vb * denom) + ac * (vc * denom)
+    let (v, w) = (vb * denom, vc * denom);
+    (a + ab * v + ac * w, [1.0 - v - w, v, w])
 }
 
 /// Distance between segments `p1q1` and `p2q2` (Ericson 5.1.9).
 pub fn segment_segment_distance(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f64 {
+    segment_segment_closest(p1, q1, p2, q2).0
+}
+
+/// [`segment_segment_distance`] and where: the parameters `s` along `p1q1`
+/// and `t` along `p2q2` of the closest points.
+pub fn segment_segment_closest(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (f64, f64, f64) {
     let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
     let (a, e, f) = (d1.length_squared(), d2.length_squared(), d2.dot(r));
     let (s, t);
     if a <= 0.0 && e <= 0.0 {
-        return r.length();
+        return (r.length(), 0.0, 0.0);
     }
     if a <= 0.0 {
         s = 0.0;
@@ -405,41 +462,56 @@ pub fn segment_segment_distance(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f
             }
         }
     }
-    ((p1 + d1 * s) - (p2 + d2 * t)).length()
+    (((p1 + d1 * s) - (p2 + d2 * t)).length(), s, t)
 }
 
 /// Distance between segment `s0 s1` and triangle `abc` (0 if they cross).
 pub fn segment_triangle_distance(s0: DVec3, s1: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    if segment_crosses_triangle(s0, s1, a, b, c) {
-        return 0.0;
-    }
-    let ends = [s0, s1].map(|p| (p - closest_point_on_triangle(p, a, b, c)).length());
-    let edges = [(a, b), (b, c), (c, a)].map(|(p, q)| segment_segment_distance(s0, s1, p, q));
-    ends.into_iter().chain(edges).fold(f64::INFINITY, f64::min)
+    segment_triangle_closest(s0, s1, a, b, c).0
 }
 
-/// Whether segment `s0 s1` passes through triangle `abc` (Moller-Trumbore).
-fn segment_crosses_triangle(s0: DVec3, s1: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+/// [`segment_triangle_distance`] and the barycentric weights of the
+/// triangle's point nearest to the segment (where it crosses, if it does).
+pub fn segment_triangle_closest(s0: DVec3, s1: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, [f64; 3]) {
+    if let Some((u, v)) = segment_crosses_triangle(s0, s1, a, b, c) {
+        return (0.0, [1.0 - u - v, u, v]);
+    }
+    let ends = [s0, s1].map(|p| {
+        let (q, w) = closest_point_on_triangle_weights(p, a, b, c);
+        ((p - q).length(), w)
+    });
+    let edge = |p: DVec3, q: DVec3, place: fn(f64) -> [f64; 3]| {
+        let (d, _, t) = segment_segment_closest(s0, s1, p, q);
+        (d, place(t))
+    };
+    let edges =
+        [edge(a, b, |t| [1.0 - t, t, 0.0]), edge(b, c, |t| [0.0, 1.0 - t, t]), edge(c, a, |t| [t, 0.0, 1.0 - t])];
+    ends.into_iter().chain(edges).fold((f64::INFINITY, [1.0, 0.0, 0.0]), |best, x| if x.0 < best.0 { x } else { best })
+}
+
+/// Where segment `s0 s1` passes through triangle `abc` (Moller-Trumbore), as
+/// the crossing's `(u, v)` (the point `a + (b - a) u + (c - a) v`).
+fn segment_crosses_triangle(s0: DVec3, s1: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<(f64, f64)> {
     let d = s1 - s0;
     let (e1, e2) = (b - a, c - a);
     let pv = d.cross(e2);
     let det = e1.dot(pv);
     if det.abs() <= 1e-300 {
-        return false;
+        return None;
     }
     let inv = 1.0 / det;
     let tv = s0 - a;
     let u = tv.dot(pv) * inv;
     if !(0.0..=1.0).contains(&u) {
-        return false;
+        return None;
     }
     let qv = tv.cross(e1);
     let v = d.dot(qv) * inv;
     if v < 0.0 || u + v > 1.0 {
-        return false;
+        return None;
     }
     let t = e2.dot(qv) * inv;
-    (0.0..=1.0).contains(&t)
+    (0.0..=1.0).contains(&t).then_some((u, v))
 }
 
 #[cfg(test)]

@@ -1,0 +1,650 @@
+//! Face-aware contact (docs/physics.md §9): after the point response of a
+//! step, every cloth triangle that reaches inside a collider with
+//! `faces = true`, or passed through it during the step, is pushed back out.
+//!
+//! The scheme is Jacobi with a per-vertex gather, so that a GPU runs the same
+//! steps without atomics and gets the same result in any order: every triangle
+//! computes its correction from the same positions, then every vertex combines
+//! the corrections of its triangles in a fixed order. All in f64, in the
+//! collider's frame, as `project` does for points (docs/physics.md §5).
+//!
+//! For one collider and one step, with `S`, `E` its poses at the step's start
+//! and end, `x0` the positions at the step's start, `x` those after the point
+//! response, `w_i` = 1 for a free point and 0 for a pinned one:
+//!
+//! 1. Local frames: `a_i = S^-1 x0_i` (start), `p_i = E^-1 x_i` (end). The
+//!    triangle moves from `T0 = (a_i, a_j, a_k)` to `T1 = (p_i, p_j, p_k)`
+//!    relative to the collider. Triangles are the fabric's (two per cell,
+//!    [`crate::Fabric::triangles`]), in that order.
+//! 2. Each triangle computes a correction, from the current `p` only:
+//!    1. Deepest point: [`Shape::triangle_deepest`] gives the depth `d`
+//!       (`-sdf`, true surface) of the triangle's deepest point and its
+//!       barycentric weights `b`. The contact normal `n` there is
+//!       `Shape::normal`; where it is undefined (a point within 1e-12 m of a
+//!       sphere's centre or a capsule's axis: [`Shape::core_distance`]) it is
+//!       the triangle's normal, turned against the triangle's mean motion
+//!       `sum (p - a) / 3` (or toward the triangle's centroid if it did not move).
+//!    2. Continuous case, first iteration only: with `D = max |p - a|` over
+//!       the triangle's vertices and `h` the collider's thickness
+//!       ([`face_thickness`]: 2 r for a sphere or capsule, the smallest half
+//!       extent of a box, infinite for a plane), `N = ceil(4 D / h)` samples
+//!       ([`face_samples`], at most [`MAX_FACE_SAMPLES`]). If `N >= 2` and
+//!       `T0` is outside (`d(T0) <= 0`), test `T(t) = T0 + (T1 - T0) t` at
+//!       `t = 1/N, 2/N, ..., 1`: between two samples no point of the triangle
+//!       moves more than `h / 4` relative to the collider, so no sample
+//!       interval lets the triangle cross the collider unseen. At the first
+//!       sample inside, bisect [`FACE_BISECTIONS`] times between it and the
+//!       sample before for the entry time `t_e` (its outside end). There the
+//!       triangle's deepest point `y_e` (weights `b`, depth `d_e <= 0`) lies
+//!       on the surface, with normal `n = normal(y_e)`; the end triangle's
+//!       point with the same weights, `y1 = sum b p`, goes out to the
+//!       tangent plane there: `d = n . (z_e - y1) + SKIN_M` with
+//!       `z_e = y_e + n d_e` the surface point. The face is carried ahead of
+//!       the collider, as `project` carries a point. No sample inside: no
+//!       correction. `T0` inside, or `N = 1`: the closest-point push of 2.3.
+//!    3. Closest-point push: `d` from 2.1 on `T1`, plus `SKIN_M`, if `d > 0`.
+//!    4. PBD point-triangle weights: `s = d / sum_j w_j b_j^2` and vertex `i`
+//!       of the triangle moves by `w_i b_i s n` (the deepest point moves by
+//!       exactly `d n`). A triangle with `d <= 0`, or no free weight, has none.
+//! 3. Gather, per vertex: among its triangles' corrections (triangles in
+//!    increasing order), the one of largest magnitude (a strictly larger one
+//!    replaces the one kept), so every triangle gets at least the push it
+//!    asked for; `p_i` moves by it, and the vertex keeps its normal `n`.
+//! 4. Repeat 2-3 at most [`FACE_ITERATIONS`] times. An iteration in which no
+//!    triangle has a correction changes nothing, so stopping early (the CPU)
+//!    and running all of them (a GPU) give the same bits.
+//! 5. Every vertex that moved: `x_i = E p_i`, and its velocity gets the point
+//!    response's treatment ([`crate::contact_velocity`]: restitution and
+//!    friction on the velocity relative to the collider's velocity
+//!    `(E p_i - S p_i) / dt` at the contact) with the normal `E n` it kept.
+//!
+//! Colliders with `faces = true` are handled in the scene's order, after
+//! every collider's point response of the step. The CPU skips tiles of 8 x 8
+//! cells whose bounding box (start and end positions) misses the collider's
+//! swept bound, and within a tile the triangles that its vertices' signed
+//! distances put out of reach (the sdf is 1-Lipschitz): those have no
+//! correction, so the result is that of every triangle.
+//!
+//! The swept figure `max_face_depth_swept_m` (docs/physics.md §6) is the
+//! largest [`Shape::triangle_depth`] of each step's end triangles against
+//! the step's end pose, over the frame's steps ([`FacePass::max_depth`]).
+
+use glam::DVec3;
+
+use crate::colliders::{contact_velocity, ColliderFrame, Pose, SKIN_M};
+use crate::fabric::Fabric;
+use crate::shapes::Shape;
+
+/// Jacobi iterations at most (step 4).
+pub const FACE_ITERATIONS: u32 = 4;
+/// Bisection steps for the entry time (step 2.2): the bracket shrinks to
+/// 2^-30 of a sample interval.
+pub const FACE_BISECTIONS: u32 = 30;
+/// Most samples of one triangle's step (step 2.2): a bound on the work of a
+/// cloth that has blown up; at 4 samples a thickness it holds up to a
+/// relative displacement of 1024 thicknesses in one step.
+pub const MAX_FACE_SAMPLES: u32 = 4096;
+/// Cells per side of the CPU's culling tiles.
+const TILE: usize = 8;
+/// Below this distance from a sphere's centre or a capsule's axis the normal
+/// is taken from the triangle (step 2.1).
+const CORE_M: f64 = 1e-12;
+
+/// How thick the collider is for the sampling of step 2.2, in m.
+pub fn face_thickness(shape: &Shape) -> f64 {
+    match *shape {
+        Shape::Sphere { radius } | Shape::Capsule { radius, .. } => 2.0 * radius,
+        Shape::Box { half, .. } => half.min_element(),
+        Shape::Plane { .. } => f64::INFINITY,
+    }
+}
+
+/// Samples of step 2.2 for a triangle whose vertices move at most `max_disp`
+/// relative to the collider: `ceil(4 max_disp / h)`, at least 1, at most
+/// [`MAX_FACE_SAMPLES`]. 1 means the closest-point push alone.
+pub fn face_samples(shape: &Shape, max_disp: f64) -> u32 {
+    let h = face_thickness(shape);
+    let n = (4.0 * max_disp / h).ceil();
+    if n > 1.0 {
+        n.min(MAX_FACE_SAMPLES as f64) as u32
+    } else {
+        1
+    }
+}
+
+/// The cloth's triangles and, per vertex, the triangles around it (in
+/// increasing order), built once.
+#[derive(Debug, Clone)]
+pub struct FaceTopology {
+    /// Every triangle, as [`Fabric::triangles`] lists them.
+    pub triangles: Vec<[u32; 3]>,
+    /// Vertex `i`'s triangles are `vertex_triangles[vertex_start[i]..vertex_start[i + 1]]`.
+    pub vertex_start: Vec<u32>,
+    /// Triangle indices, grouped by vertex.
+    pub vertex_triangles: Vec<u32>,
+}
+
+impl FaceTopology {
+    /// The topology of `fabric`.
+    pub fn new(fabric: &Fabric) -> Self {
+        let triangles: Vec<[u32; 3]> = fabric.triangles().map(|t| t.map(|i| i as u32)).collect();
+        let n = fabric.points();
+        let mut count = vec![0u32; n + 1];
+        for t in &triangles {
+            for &i in t {
+                count[i as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let vertex_start = count.clone();
+        let mut fill = count;
+        let mut vertex_triangles = vec![0u32; triangles.len() * 3];
+        for (k, t) in triangles.iter().enumerate() {
+            for &i in t {
+                vertex_triangles[fill[i as usize] as usize] = k as u32;
+                fill[i as usize] += 1;
+            }
+        }
+        Self { triangles, vertex_start, vertex_triangles }
+    }
+
+    /// The triangles around vertex `i`.
+    pub fn around(&self, i: usize) -> &[u32] {
+        &self.vertex_triangles[self.vertex_start[i] as usize..self.vertex_start[i + 1] as usize]
+    }
+}
+
+/// A block of cells for culling: its triangles and vertices.
+#[derive(Debug, Clone)]
+struct Tile {
+    triangles: Vec<u32>,
+    vertices: Vec<u32>,
+}
+
+/// One triangle's correction (step 2.4): per corner, the displacement.
+#[derive(Debug, Clone, Copy, Default)]
+struct Correction {
+    on: bool,
+    delta: [DVec3; 3],
+    normal: DVec3,
+}
+
+/// The face pass of one cloth, with its scratch (the hot loop allocates nothing).
+#[derive(Debug, Clone)]
+pub struct FacePass {
+    topo: FaceTopology,
+    tiles: Vec<Tile>,
+    /// Local start (`a`) and end (`p`) positions, the end's sdf, and |p - a|.
+    a: Vec<DVec3>,
+    p: Vec<DVec3>,
+    sdf: Vec<f64>,
+    disp: Vec<f64>,
+    corr: Vec<Correction>,
+    moved: Vec<bool>,
+    normal: Vec<DVec3>,
+    /// The current collider's candidate triangles and their vertices.
+    cand: Vec<u32>,
+    cand_vertices: Vec<u32>,
+    stamp: Vec<u32>,
+    epoch: u32,
+}
+
+impl FacePass {
+    /// Set-up for `fabric`: topology, tiles and scratch.
+    pub fn new(fabric: &Fabric) -> Self {
+        let topo = FaceTopology::new(fabric);
+        let (nx, ny, n) = (fabric.nx, fabric.ny, fabric.points());
+        let (cx, cy) = (nx.saturating_sub(1), ny.saturating_sub(1));
+        let mut tiles = Vec::new();
+        for tj in (0..cy).step_by(TILE) {
+            for ti in (0..cx).step_by(TILE) {
+                let mut t = Tile { triangles: Vec::new(), vertices: Vec::new() };
+                for j in tj..(tj + TILE).min(cy) {
+                    for i in ti..(ti + TILE).min(cx) {
+                        // Fabric::triangles lists two per cell, row by row.
+                        let cell = (j * cx + i) as u32;
+                        t.triangles.extend([2 * cell, 2 * cell + 1]);
+                    }
+                }
+                for j in tj..=(tj + TILE).min(cy) {
+                    for i in ti..=(ti + TILE).min(cx) {
+                        t.vertices.push((j * nx + i) as u32);
+                    }
+                }
+                tiles.push(t);
+            }
+        }
+        let m = topo.triangles.len();
+        Self {
+            topo,
+            tiles,
+            a: vec![DVec3::ZERO; n],
+            p: vec![DVec3::ZERO; n],
+            sdf: vec![0.0; n],
+            disp: vec![0.0; n],
+            corr: vec![Correction::default(); m],
+            moved: vec![false; n],
+            normal: vec![DVec3::ZERO; n],
+            cand: Vec::with_capacity(m),
+            cand_vertices: Vec::with_capacity(n),
+            stamp: vec![0; n],
+            epoch: 0,
+        }
+    }
+
+    /// The topology (triangles and per-vertex lists).
+    pub fn topology(&self) -> &FaceTopology {
+        &self.topo
+    }
+
+    /// Collects the candidate triangles of the tiles whose box of `pts` (and
+    /// `pts0`, if given) may touch the collider, and their vertices.
+    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64, pts: &[DVec3], pts0: Option<&[DVec3]>) {
+        self.cand.clear();
+        self.cand_vertices.clear();
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.stamp.fill(0);
+            self.epoch = 1;
+        }
+        for t in &self.tiles {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for &i in &t.vertices {
+                lo = lo.min(pts[i as usize]);
+                hi = hi.max(pts[i as usize]);
+                if let Some(p0) = pts0 {
+                    lo = lo.min(p0[i as usize]);
+                    hi = hi.max(p0[i as usize]);
+                }
+            }
+            if !box_may_touch(shape, end, sweep, lo, hi) {
+                continue;
+            }
+            self.cand.extend_from_slice(&t.triangles);
+            for &i in &t.vertices {
+                if self.stamp[i as usize] != self.epoch {
+                    self.stamp[i as usize] = self.epoch;
+                    self.cand_vertices.push(i);
+                }
+            }
+        }
+    }
+
+    /// Steps 1-5 for one collider with `faces = true`: `x0` the positions at
+    /// the step's start, `x` and `v` after the point response (updated in
+    /// place), `w` the inverse-mass weights (1 free, 0 pinned). Returns the
+    /// vertices moved (their indices are those with `moved(i)`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply(
+        &mut self,
+        f: &ColliderFrame,
+        start: &Pose,
+        end: &Pose,
+        dt: f64,
+        x0: &[DVec3],
+        x: &mut [DVec3],
+        v: &mut [DVec3],
+        w: &[f64],
+    ) -> usize {
+        let shape = f.shape;
+        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end), x, Some(x0));
+        if self.cand.is_empty() {
+            return 0;
+        }
+        // Step 1.
+        for &i in &self.cand_vertices {
+            let i = i as usize;
+            self.a[i] = start.inverse_apply(x0[i]);
+            self.p[i] = end.inverse_apply(x[i]);
+            self.sdf[i] = shape.sdf(self.p[i]);
+            self.disp[i] = (self.p[i] - self.a[i]).length();
+            self.moved[i] = false;
+        }
+        let mut moved = 0;
+        for it in 0..FACE_ITERATIONS {
+            // Step 2, every candidate from the same positions.
+            let mut any = false;
+            for &t in &self.cand {
+                let c = correction(
+                    &shape,
+                    self.topo.triangles[t as usize],
+                    it == 0,
+                    &self.a,
+                    &self.p,
+                    &self.sdf,
+                    &self.disp,
+                    w,
+                );
+                any |= c.on;
+                self.corr[t as usize] = c;
+            }
+            if !any {
+                break;
+            }
+            // Step 3, per vertex in a fixed order.
+            for &i in &self.cand_vertices {
+                let i = i as usize;
+                let mut best: Option<(f64, DVec3, DVec3)> = None;
+                for &t in self.topo.around(i) {
+                    let c = &self.corr[t as usize];
+                    if !c.on {
+                        continue;
+                    }
+                    let corner = self.topo.triangles[t as usize].iter().position(|&k| k as usize == i).unwrap_or(0);
+                    let d = c.delta[corner];
+                    let len2 = d.length_squared();
+                    if len2 > 0.0 && best.is_none_or(|b| len2 > b.0) {
+                        best = Some((len2, d, c.normal));
+                    }
+                }
+                if let Some((_, d, n)) = best {
+                    self.p[i] += d;
+                    self.sdf[i] = shape.sdf(self.p[i]);
+                    self.normal[i] = n;
+                    if !self.moved[i] {
+                        self.moved[i] = true;
+                        moved += 1;
+                    }
+                }
+            }
+            for &t in &self.cand {
+                self.corr[t as usize].on = false;
+            }
+        }
+        // Step 5.
+        if moved > 0 {
+            for &i in &self.cand_vertices {
+                let i = i as usize;
+                if !self.moved[i] {
+                    continue;
+                }
+                x[i] = end.apply(self.p[i]);
+                let vc = (x[i] - start.apply(self.p[i])) / dt;
+                v[i] = contact_velocity(&f.contact, end.rotate(self.normal[i]), v[i], vc);
+            }
+        }
+        moved
+    }
+
+    /// Whether vertex `i` moved in the last [`FacePass::apply`] (valid for its candidates).
+    pub fn moved(&self, i: usize) -> bool {
+        self.moved[i] && self.stamp[i] == self.epoch
+    }
+
+    /// The vertices the last [`FacePass::apply`] looked at (some of which moved).
+    pub fn candidates(&self) -> &[u32] {
+        &self.cand_vertices
+    }
+
+    /// The deepest any triangle of `x` reaches inside `shape` at `pose`, in m (0 if none).
+    pub fn max_depth(&mut self, shape: &Shape, pose: &Pose, x: &[DVec3]) -> f64 {
+        self.gather_candidates(shape, pose, 0.0, x, None);
+        for &i in &self.cand_vertices {
+            let i = i as usize;
+            self.p[i] = pose.inverse_apply(x[i]);
+            self.sdf[i] = shape.sdf(self.p[i]);
+        }
+        let mut deepest: f64 = 0.0;
+        for &t in &self.cand {
+            let [i, j, k] = self.topo.triangles[t as usize].map(|i| i as usize);
+            let (a, b, c) = (self.p[i], self.p[j], self.p[k]);
+            if out_of_reach(self.sdf[i].min(self.sdf[j]).min(self.sdf[k]), &[a, b, c], None) {
+                continue;
+            }
+            deepest = deepest.max(shape.triangle_depth(a, b, c));
+        }
+        deepest
+    }
+}
+
+/// Whether a triangle whose vertices' smallest signed distance (less their
+/// motion) is `lo` cannot reach the surface: every point of it is within its
+/// longest edge of a vertex, and the sdf is 1-Lipschitz.
+fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> bool {
+    if lo <= 0.0 {
+        return false;
+    }
+    let edges = |t: &[DVec3; 3]| {
+        (t[1] - t[0]).length_squared().max((t[2] - t[1]).length_squared()).max((t[0] - t[2]).length_squared())
+    };
+    let e2 = start.map_or(edges(end), |s| edges(end).max(edges(s)));
+    lo * lo >= e2
+}
+
+/// Step 2 for one triangle.
+#[allow(clippy::too_many_arguments)]
+fn correction(
+    shape: &Shape,
+    tri: [u32; 3],
+    first: bool,
+    a: &[DVec3],
+    p: &[DVec3],
+    sdf: &[f64],
+    disp: &[f64],
+    w: &[f64],
+) -> Correction {
+    let none = Correction::default();
+    let [i, j, k] = tri.map(|i| i as usize);
+    let wt = [w[i], w[j], w[k]];
+    if wt == [0.0; 3] {
+        return none;
+    }
+    let t1 = [p[i], p[j], p[k]];
+    let t0 = [a[i], a[j], a[k]];
+    let (lo, max_disp) = if first {
+        let m = [disp[i], disp[j], disp[k]];
+        ((sdf[i] - m[0]).min(sdf[j] - m[1]).min(sdf[k] - m[2]), m[0].max(m[1]).max(m[2]))
+    } else {
+        (sdf[i].min(sdf[j]).min(sdf[k]), 0.0)
+    };
+    if out_of_reach(lo, &t1, first.then_some(&t0)) {
+        return none;
+    }
+    let motion = (t1[0] - t0[0] + t1[1] - t0[1] + t1[2] - t0[2]) / 3.0;
+    let n_samples = if first { face_samples(shape, max_disp) } else { 1 };
+    let at = |t: f64| [0, 1, 2].map(|c| t0[c] + (t1[c] - t0[c]) * t);
+    let deepest = |tri: &[DVec3; 3]| shape.triangle_deepest(tri[0], tri[1], tri[2]);
+    if n_samples >= 2 && deepest(&t0).0 <= 0.0 {
+        // Step 2.2: the first sample inside, then the entry time by bisection.
+        let step = 1.0 / n_samples as f64;
+        for s in 1..=n_samples {
+            let t_in = if s == n_samples { 1.0 } else { s as f64 * step };
+            if deepest(&at(t_in)).0 <= 0.0 {
+                continue;
+            }
+            let (mut out, mut inside) = ((s - 1) as f64 * step, t_in);
+            for _ in 0..FACE_BISECTIONS {
+                let mid = 0.5 * (out + inside);
+                if deepest(&at(mid)).0 > 0.0 {
+                    inside = mid;
+                } else {
+                    out = mid;
+                }
+            }
+            let te = at(out);
+            let (de, b) = deepest(&te);
+            let ye = te[0] * b[0] + te[1] * b[1] + te[2] * b[2];
+            let n = contact_normal(shape, ye, &te, motion);
+            let y1 = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
+            let ze = ye + n * de;
+            let d = n.dot(ze - y1) + SKIN_M;
+            return push(d, b, wt, n);
+        }
+        return none;
+    }
+    // Step 2.3.
+    let (d, b) = deepest(&t1);
+    if d <= 0.0 {
+        return none;
+    }
+    let y = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
+    push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion))
+}
+
+/// Step 2.4: PBD point-triangle weights.
+fn push(d: f64, b: [f64; 3], w: [f64; 3], n: DVec3) -> Correction {
+    let denom = w[0] * b[0] * b[0] + w[1] * b[1] * b[1] + w[2] * b[2] * b[2];
+    if d <= 0.0 || denom <= 0.0 {
+        return Correction::default();
+    }
+    let s = d / denom;
+    Correction { on: true, delta: [0, 1, 2].map(|c| n * (w[c] * b[c] * s)), normal: n }
+}
+
+/// Step 2.1's normal at `y`, with the triangle's own where the shape's is undefined.
+fn contact_normal(shape: &Shape, y: DVec3, tri: &[DVec3; 3], motion: DVec3) -> DVec3 {
+    if shape.core_distance(y) > CORE_M {
+        return shape.normal(y);
+    }
+    let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).try_normalize().unwrap_or(DVec3::Y);
+    let along = n.dot(motion);
+    let facing = if along != 0.0 { -along } else { n.dot(tri[0] + tri[1] + tri[2]) };
+    if facing < 0.0 {
+        -n
+    } else {
+        n
+    }
+}
+
+/// How far any point of the shape moves between the two poses, in m.
+fn pose_sweep(shape: &Shape, start: &Pose, end: &Pose) -> f64 {
+    let moved = (end.t() - start.t()).length();
+    let turn = start.q().angle_between(end.q());
+    let bound = shape.bound_radius();
+    moved + if turn > 0.0 && bound.is_finite() { turn * bound } else { 0.0 }
+}
+
+/// Whether the world box `lo..hi` may touch the shape at `end`, grown by `sweep`.
+fn box_may_touch(shape: &Shape, end: &Pose, sweep: f64, lo: DVec3, hi: DVec3) -> bool {
+    let margin = sweep + 1e-9;
+    let c = end.t();
+    match *shape {
+        Shape::Plane { normal } => {
+            let n = end.rotate(normal);
+            let corner = DVec3::new(
+                if n.x > 0.0 { lo.x } else { hi.x },
+                if n.y > 0.0 { lo.y } else { hi.y },
+                if n.z > 0.0 { lo.z } else { hi.z },
+            );
+            n.dot(corner - c) < margin
+        }
+        _ => (c.clamp(lo, hi) - c).length() < shape.bound_radius() + margin,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::colliders::ContactModel;
+    use crate::scene::{Response, Scene, ShapeKind};
+
+    fn frame(shape: Shape, kind: ShapeKind, start: DVec3, end: DVec3) -> ColliderFrame {
+        ColliderFrame {
+            kind,
+            shape,
+            contact: ContactModel {
+                response: Response::Project,
+                offset: 0.0,
+                restitution: 0.0,
+                friction: 0.0,
+                faces: true,
+            },
+            start: Pose { translation: start.to_array(), ..Default::default() },
+            end: Pose { translation: end.to_array(), ..Default::default() },
+        }
+    }
+
+    /// A flat 2 x 2 cloth (one cell) in the xz plane at y = 0, corners at +-0.5.
+    fn cell() -> Fabric {
+        let mut s = Scene::load("paper-static").unwrap();
+        s.cloth.nx = 2;
+        s.cloth.ny = 2;
+        s.cloth.origin_m = [-0.5, 0.0, -0.5];
+        Fabric::from_scene(&s)
+    }
+
+    #[test]
+    fn topology_lists_each_triangle_at_its_three_vertices() {
+        let f = Fabric::from_scene(&Scene::load("paper-static").unwrap());
+        let t = FaceTopology::new(&f);
+        assert_eq!(t.triangles.len(), 2 * 31 * 31);
+        for i in 0..f.points() {
+            let around = t.around(i);
+            assert!(around.windows(2).all(|w| w[0] < w[1]), "increasing");
+            for &k in around {
+                assert!(t.triangles[k as usize].contains(&(i as u32)));
+            }
+        }
+        assert_eq!(t.vertex_triangles.len(), 3 * t.triangles.len());
+    }
+
+    #[test]
+    fn a_sphere_between_the_points_is_pushed_out_of_the_face() {
+        let f = cell();
+        let mut pass = FacePass::new(&f);
+        // A sphere of radius 0.3 centred 0.25 below the cell: 0.05 m through its middle, no point inside.
+        let c = DVec3::new(0.0, -0.25, 0.0);
+        let fr = frame(Shape::Sphere { radius: 0.3 }, ShapeKind::Sphere, c, c);
+        let x0: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
+        let (mut x, mut v) = (x0.clone(), vec![DVec3::ZERO; 4]);
+        let w = vec![1.0; 4];
+        assert!((pass.max_depth(&fr.shape, &fr.end, &x) - 0.05).abs() < 1e-12);
+        let moved = pass.apply(&fr, &fr.start, &fr.end, 1e-3, &x0, &mut x, &mut v, &w);
+        assert_eq!(moved, 4);
+        let after = pass.max_depth(&fr.shape, &fr.end, &x);
+        assert!(after <= 1e-9, "face depth after the pass {after}");
+        // The deepest point, the cell's middle on the diagonal 0-3, rises by the depth; no corner sinks.
+        assert!((x[0].y + x[3].y) / 2.0 >= 0.05, "{x:?}");
+        assert!(x.iter().all(|p| p.y >= 0.0), "{x:?}");
+    }
+
+    #[test]
+    fn a_thin_rod_crossing_a_cell_in_one_step_carries_the_face() {
+        // A vertical capsule of radius 1 cm moves along z from -2 cm to +3 cm
+        // through the middle of a 1 m cell in the xy plane: the corners never
+        // come near it, the start and end triangles are both outside.
+        let mut s = Scene::load("paper-static").unwrap();
+        s.cloth.nx = 2;
+        s.cloth.ny = 2;
+        s.cloth.plane = crate::scene::Plane::Xy;
+        s.cloth.origin_m = [-0.5, 0.5, 0.0];
+        let f = Fabric::from_scene(&s);
+        let rod = Shape::Capsule { a: DVec3::new(0.0, -0.1, 0.0), b: DVec3::new(0.0, 0.1, 0.0), radius: 0.01 };
+        let fr = frame(rod, ShapeKind::Capsule, DVec3::new(0.0, 0.0, -0.02), DVec3::new(0.0, 0.0, 0.03));
+        let x0: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
+        let (mut x, mut v) = (x0.clone(), vec![DVec3::ZERO; 4]);
+        assert_eq!(pass_depth(&f, &fr, &x), 0.0, "the end triangles are outside: only the sweep shows the crossing");
+        let mut pass = FacePass::new(&f);
+        let moved = pass.apply(&fr, &fr.start, &fr.end, 1e-3, &x0, &mut x, &mut v, &[1.0; 4]);
+        assert!(moved > 0);
+        assert!(pass.max_depth(&fr.shape, &fr.end, &x) <= 1e-9);
+        // Carried ahead of the rod: where the rod's axis meets the face (the
+        // middle of the diagonal 0-3), the face is a radius in front of it.
+        let mid = (x[0] + x[3]) / 2.0;
+        assert!(mid.z >= 0.03 + 0.01 - 1e-9, "the face lies ahead of the rod: {mid}");
+        assert!(v.iter().all(|v| v.z > 0.0), "and moves with it: {v:?}");
+    }
+
+    fn pass_depth(f: &Fabric, fr: &ColliderFrame, x: &[DVec3]) -> f64 {
+        FacePass::new(f).max_depth(&fr.shape, &fr.end, x)
+    }
+
+    #[test]
+    fn pinned_vertices_stay_and_samples_follow_the_thickness() {
+        let f = cell();
+        let c = DVec3::new(0.0, -0.25, 0.0);
+        let fr = frame(Shape::Sphere { radius: 0.3 }, ShapeKind::Sphere, c, c);
+        let x0: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
+        let (mut x, mut v) = (x0.clone(), vec![DVec3::ZERO; 4]);
+        let w = [0.0, 1.0, 1.0, 1.0];
+        FacePass::new(&f).apply(&fr, &fr.start, &fr.end, 1e-3, &x0, &mut x, &mut v, &w);
+        assert_eq!(x[0], x0[0]);
+        assert!(pass_depth(&f, &fr, &x) <= 1e-9);
+        let rod = Shape::Capsule { a: DVec3::ZERO, b: DVec3::Y, radius: 0.01 };
+        assert_eq!(face_samples(&rod, 0.005), 1);
+        assert_eq!(face_samples(&rod, 0.032), 7);
+        assert_eq!(face_samples(&Shape::Plane { normal: DVec3::Y }, 10.0), 1);
+    }
+}
