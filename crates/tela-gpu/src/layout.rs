@@ -83,20 +83,25 @@ pub struct Params {
     pub fused_chunk: u32,
     /// Always 1.0, opaque to the shader compiler (keeps two-sum exact; see cloth.wgsl).
     pub one: f32,
-    /// Padding.
-    pub _pad: u32,
+    /// Colliders with face contact this frame (faces.wgsl); 0 leaves every kernel as without faces.
+    pub faces: u32,
     /// The spring families; the first `families` are used.
     pub family: [FamilyGpu; MAX_FAMILIES],
 }
 
-/// `Step` in cloth.wgsl, one per substep at a `step_stride`-aligned dynamic offset.
+/// `Step` in cloth.wgsl, one per substep at a `step_stride`-aligned dynamic
+/// offset, then one per substep, collider and iteration for the face passes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, Pod, Zeroable)]
 pub struct Step {
     /// 1-based substep.
     pub s: u32,
+    /// The collider the face passes (faces.wgsl) work on.
+    pub collider: u32,
+    /// The face passes' Jacobi iteration (0-based).
+    pub iteration: u32,
     /// Padding.
-    pub _pad: [u32; 3],
+    pub _pad: u32,
 }
 
 /// `ColliderRecord` in collide.wgsl: one collider through one frame (or,
@@ -248,7 +253,13 @@ impl ColliderRecord {
                 Shape::Box { .. } => tela::ShapeKind::Box,
             },
             shape: c.shape,
-            contact: tela::ContactModel { response: Response::Project, offset: 0.0, restitution: 0.0, friction: 0.0 },
+            contact: tela::ContactModel {
+                response: Response::Project,
+                offset: 0.0,
+                restitution: 0.0,
+                friction: 0.0,
+                faces: false,
+            },
             start: c.pose,
             end: c.pose,
         };

@@ -19,6 +19,7 @@
 
 mod context;
 mod error;
+mod faces;
 mod layout;
 mod shaders;
 mod solver;

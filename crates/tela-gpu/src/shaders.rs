@@ -16,6 +16,9 @@ pub const FUSED_SMALL_CLOTH: &str = include_str!("shaders/fused_small_cloth.wgsl
 /// Entry point of the metrics reduction (docs/physics.md §6).
 pub const METRICS: &str = include_str!("shaders/metrics.wgsl");
 
+/// Face-aware contact: per-triangle corrections and the per-point gather (docs/physics.md §9).
+pub const FACES: &str = include_str!("shaders/faces.wgsl");
+
 /// Every `.wgsl` file, by name.
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("cloth.wgsl", CLOTH),
@@ -24,6 +27,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("per_stage.wgsl", PER_STAGE),
     ("fused_small_cloth.wgsl", FUSED_SMALL_CLOTH),
     ("metrics.wgsl", METRICS),
+    ("faces.wgsl", FACES),
 ];
 
 /// The modules the solver compiles, as lists of files.
@@ -31,6 +35,7 @@ pub const SHADER_MODULES: &[(&str, &[&str])] = &[
     ("per_stage", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "per_stage.wgsl"]),
     ("fused_small_cloth", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "fused_small_cloth.wgsl"]),
     ("metrics", &["cloth.wgsl", "collide.wgsl", "metrics.wgsl"]),
+    ("faces", &["cloth.wgsl", "collide.wgsl", "faces.wgsl"]),
 ];
 
 /// The source of module `name` (one of [`SHADER_MODULES`]).

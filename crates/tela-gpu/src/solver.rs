@@ -24,6 +24,7 @@ use tela::{
 
 use crate::context::{GpuContext, LimitsUsed};
 use crate::error::GpuError;
+use crate::faces::{face_colliders, face_record_bytes, face_step_index, step_records, FacePipelines, FACE_ITERATIONS};
 use crate::layout::{
     split3, ColliderRecord, FamilyGpu, MetricsPartial, Params, Step, MAX_FAMILIES, POINT_BYTES, WORK_REGIONS,
 };
@@ -86,6 +87,8 @@ struct Pipelines {
     verlet_kick: Option<wgpu::ComputePipeline>,
     fused: Option<wgpu::ComputePipeline>,
     metrics: wgpu::ComputePipeline,
+    /// Face contact's passes, compiled on the first frame that needs them.
+    faces: Option<FacePipelines>,
 }
 
 struct Buffers {
@@ -100,6 +103,8 @@ struct Buffers {
     readback: wgpu::Buffer,
     /// `collider_capacity` [`ColliderRecord`]s (at least one: a binding cannot be empty).
     colliders: wgpu::Buffer,
+    /// Face contact's per-triangle corrections (faces.wgsl).
+    face_records: wgpu::Buffer,
 }
 
 /// The cloth on the GPU. See the module docs for what a frame does.
@@ -117,6 +122,7 @@ pub struct GpuBackend {
     limits: LimitsUsed,
     buffers: Buffers,
     layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
     bind_group: wgpu::BindGroup,
     /// Records the collider buffer (and the partials) hold.
     collider_capacity: usize,
@@ -193,6 +199,7 @@ fn make_bind_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, b: &Bu
             wgpu::BindGroupEntry { binding: 5, resource: b.work.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 6, resource: b.partials.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 7, resource: b.colliders.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 8, resource: b.face_records.as_entire_binding() },
         ],
     })
 }
@@ -273,8 +280,11 @@ impl GpuBackend {
             });
         }
 
+        // Face contact runs between the substeps, which the fused path does not leave.
+        let faces_in_scene = scene.resolved_colliders().iter().any(|(_, c)| c.faces);
         let path = match options.path {
             KernelPath::PerStage => KernelPath::PerStage,
+            _ if faces_in_scene => KernelPath::PerStage,
             KernelPath::FusedSmallCloth if limits.fused_supported() => KernelPath::FusedSmallCloth,
             KernelPath::Auto
                 if limits.fused_supported()
@@ -305,7 +315,7 @@ impl GpuBackend {
             ),
             steps: buffer(
                 "steps",
-                substeps as u64 * step_stride,
+                step_records(substeps, collider_capacity, step_stride).len() as u64,
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
             pos_hi: buffer("pos_hi", point_bytes, usage_state | wgpu::BufferUsages::VERTEX),
@@ -315,14 +325,9 @@ impl GpuBackend {
             partials,
             readback,
             colliders,
+            face_records: buffer("face records", face_record_bytes(nx, ny), wgpu::BufferUsages::STORAGE),
         };
-        let mut steps_data = vec![0u8; (substeps as u64 * step_stride) as usize];
-        for s in 1..=substeps {
-            let at = ((s - 1) as u64 * step_stride) as usize;
-            let step = Step { s, _pad: [0; 3] };
-            steps_data[at..at + std::mem::size_of::<Step>()].copy_from_slice(bytemuck::bytes_of(&step));
-        }
-        ctx.queue.write_buffer(&buffers.steps, 0, &steps_data);
+        ctx.queue.write_buffer(&buffers.steps, 0, &step_records(substeps, collider_capacity, step_stride));
 
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("tela cloth"),
@@ -335,6 +340,7 @@ impl GpuBackend {
                 storage_entry(5),
                 storage_entry(6),
                 storage_read_entry(7),
+                storage_entry(8),
             ],
         });
         let bind_group = make_bind_group(device, &layout, &buffers);
@@ -399,6 +405,11 @@ impl GpuBackend {
                 None
             },
             metrics: pipeline(&metrics_module, "metrics_reduce", &[]),
+            faces: if faces_in_scene {
+                Some(FacePipelines::new(device, &module("faces")?, &pipeline_layout))
+            } else {
+                None
+            },
         };
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(GpuError::TooLarge {
@@ -442,6 +453,7 @@ impl GpuBackend {
             limits,
             buffers,
             layout,
+            pipeline_layout,
             bind_group,
             collider_capacity,
             pipelines,
@@ -514,6 +526,28 @@ impl GpuBackend {
         }
     }
 
+    /// Compiles the face passes if no frame needed them before; the fused
+    /// path cannot run them (it chooses per-stage when the scene has faces).
+    fn prepare_faces(&mut self) -> Result<(), SolverError> {
+        if self.pipelines.fused.is_some() {
+            return Err(SolverError::Backend(
+                "face contact (`faces = true`) needs the per-stage kernels, and this GPU backend was built for the \
+                 fused path: build it for a scene with faces, or with KernelPath::PerStage"
+                    .into(),
+            ));
+        }
+        if self.pipelines.faces.is_none() {
+            let source = shader_source("faces").ok_or_else(|| SolverError::Backend("no faces shader module".into()))?;
+            let device = &self.ctx.device;
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("faces"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+            self.pipelines.faces = Some(FacePipelines::new(device, &module, &self.pipeline_layout));
+        }
+        Ok(())
+    }
+
     /// Writes `records` to the collider buffer (grown if it is too small)
     /// and their count into [`Params`].
     fn write_colliders(&mut self, records: &[ColliderRecord]) {
@@ -523,6 +557,15 @@ impl GpuBackend {
             let (colliders, partials, readback) =
                 collider_buffers(&self.ctx.device, records.len(), workgroups, point_bytes);
             (self.buffers.colliders, self.buffers.partials, self.buffers.readback) = (colliders, partials, readback);
+            let substeps = self.scene.substeps();
+            let steps = step_records(substeps, records.len(), self.step_stride);
+            self.buffers.steps = buffer(
+                &self.ctx.device,
+                "steps",
+                steps.len() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
+            self.ctx.queue.write_buffer(&self.buffers.steps, 0, &steps);
             self.bind_group = make_bind_group(&self.ctx.device, &self.layout, &self.buffers);
             self.collider_capacity = records.len();
         }
@@ -534,12 +577,31 @@ impl GpuBackend {
     }
 
     fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, pipeline: &wgpu::ComputePipeline, s: u32) {
+        self.dispatch_at(pass, pipeline, (s.max(1) - 1) as u64);
+    }
+
+    /// `pipeline` over the point grid with step record `index`.
+    fn dispatch_at(&self, pass: &mut wgpu::ComputePass<'_>, pipeline: &wgpu::ComputePipeline, index: u64) {
         pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[((s.max(1) - 1) as u64 * self.step_stride) as u32]);
+        pass.set_bind_group(0, &self.bind_group, &[(index * self.step_stride) as u32]);
         pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
     }
 
-    fn encode_frame(&self, pass: &mut wgpu::ComputePass<'_>) {
+    /// Face contact after substep `s`: each collider of `faces` in order,
+    /// [`FACE_ITERATIONS`] Jacobi iterations each (docs/physics.md §9).
+    fn encode_faces(&self, pass: &mut wgpu::ComputePass<'_>, faces: &[u32], s: u32) {
+        let Some(f) = &self.pipelines.faces else { return };
+        for &k in faces {
+            let index = |it| face_step_index(self.scene.substeps(), self.collider_capacity, s, k, it);
+            for it in 0..FACE_ITERATIONS {
+                self.dispatch_at(pass, &f.triangles, index(it));
+                self.dispatch_at(pass, &f.gather, index(it));
+            }
+            self.dispatch_at(pass, &f.velocity, index(0));
+        }
+    }
+
+    fn encode_frame(&self, pass: &mut wgpu::ComputePass<'_>, faces: &[u32]) {
         let substeps = self.scene.substeps();
         let p = &self.pipelines;
         let integrator = self.scene.solver.integrator;
@@ -582,6 +644,7 @@ impl GpuBackend {
                     }
                 }
             }
+            self.encode_faces(pass, faces, s);
         }
     }
 
@@ -715,12 +778,17 @@ impl Backend for GpuBackend {
     fn step_frame(&mut self, colliders: &[ColliderFrame]) -> Result<(), SolverError> {
         self.check()?;
         let records: Vec<ColliderRecord> = colliders.iter().map(ColliderRecord::of_frame).collect();
+        let faces = face_colliders(colliders);
+        if !faces.is_empty() {
+            self.prepare_faces()?;
+        }
+        self.params.faces = faces.len() as u32;
         self.write_colliders(&records);
         let mut encoder = self.encoder();
         {
             let mut pass = encoder
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("frame"), timestamp_writes: None });
-            self.encode_frame(&mut pass);
+            self.encode_frame(&mut pass, &faces);
         }
         self.ctx.queue.submit([encoder.finish()]);
         // Frees finished work without waiting for this frame.
@@ -793,6 +861,8 @@ impl Backend for GpuBackend {
                     max_point_depth_m: c.max_point_depth_m.max(q.max_point_depth as f64),
                     max_face_depth_m: c.max_face_depth_m.max(q.max_face_depth as f64),
                     points_inside: c.points_inside + q.points_inside as u64,
+                    // Not computed on the GPU (docs/physics.md §9.x): NaN, as tela::metrics documents.
+                    max_face_depth_swept_m: f64::NAN,
                 })
             })
             .collect();

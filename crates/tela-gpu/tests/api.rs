@@ -112,7 +112,13 @@ fn the_backend_takes_more_colliders_than_its_scene_had() {
     let floor = |y: f64, friction: f64| tela::ColliderFrame {
         kind: tela::ShapeKind::Plane,
         shape: tela::Shape::Plane { normal: tela::DVec3::Y },
-        contact: tela::ContactModel { response: Response::Project, offset: 0.0, restitution: 0.0, friction },
+        contact: tela::ContactModel {
+            response: Response::Project,
+            offset: 0.0,
+            restitution: 0.0,
+            friction,
+            faces: false,
+        },
         start: tela::Pose { translation: [0.0, y, 0.0], ..Default::default() },
         end: tela::Pose { translation: [0.0, y, 0.0], ..Default::default() },
     };

@@ -42,15 +42,18 @@ struct Params {
     fused_chunk: u32,
     // Always 1.0, but unknown to the shader compiler: see two_sum.
     one: f32,
-    _pad0: u32,
+    // Colliders with face contact this frame (faces.wgsl): the integrators
+    // keep each step's start position for it.
+    faces: u32,
     family: array<Family, MAX_FAMILIES>,
 }
 
-// Per dispatch (dynamic offset): the 1-based substep this dispatch works on.
+// Per dispatch (dynamic offset): the 1-based substep this dispatch works on
+// and, for the face passes (faces.wgsl), the collider and the iteration.
 struct Step {
     s: u32,
-    _pad0: u32,
-    _pad1: u32,
+    collider: u32,
+    iteration: u32,
     _pad2: u32,
 }
 
@@ -72,7 +75,7 @@ const WORK_STAGE_LO: u32 = 0u; // + 2 * half
 const WORK_STAGE_V: u32 = 1u; // + 2 * half
 const WORK_SUM_X: u32 = 4u; // RK4: weighted sum of k_x
 const WORK_SUM_V: u32 = 5u; // RK4: weighted sum of k_v; Euler and Verlet: acceleration
-const WORK_PREV_HI: u32 = 6u; // Verlet: position at the step's start
+const WORK_PREV_HI: u32 = 6u; // Verlet, and faces on: position at the step's start
 const WORK_PREV_LO: u32 = 7u;
 
 fn work_at(region: u32, p: u32) -> vec3<f32> {

@@ -30,9 +30,18 @@ fn rk4_stage_point(p: u32, i: u32, j: u32, k: u32) {
     }
 }
 
+// The step's start position, for the face passes (Verlet keeps it anyway).
+fn keep_start_for_faces(p: u32, x0: Df3) {
+    if params.faces != 0u {
+        set_work(WORK_PREV_HI, p, x0.hi);
+        set_work(WORK_PREV_LO, p, x0.lo);
+    }
+}
+
 // The RK4 update and the collision response after substep s.
 fn rk4_finish_point(p: u32, s: u32) {
     let x0 = position(p);
+    keep_start_for_faces(p, x0);
     let x = add_increment(x0, params.sixth_dt * work_at(WORK_SUM_X, p));
     let v = add_increment(velocity(p), params.sixth_dt * work_at(WORK_SUM_V, p));
     let done = collide(p, x0, x, v, s);
@@ -49,6 +58,7 @@ fn store_acceleration_point(p: u32, i: u32, j: u32, k: u32) {
 // Symplectic Euler: v += dt a(x, v); x += dt v; then the response.
 fn symplectic_euler_point(p: u32, s: u32) {
     let x0 = position(p);
+    keep_start_for_faces(p, x0);
     let v = add_increment(velocity(p), params.dt * work_at(WORK_SUM_V, p));
     let x = add_increment(x0, params.dt * (v.hi + v.lo));
     let done = collide(p, x0, x, v, s);
