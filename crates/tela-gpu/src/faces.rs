@@ -21,6 +21,8 @@ pub const FACE_ITERATIONS: u32 = tela::FACE_ITERATIONS;
 pub const FACE_RECORD_BYTES_PER_CELL: u64 = 64;
 /// Bytes of `face_records` per point: the normal it kept (step 3).
 pub const FACE_KEPT_BYTES_PER_POINT: u64 = 16;
+/// Bytes of `face_records` per cell and collider slot: the frame's deepest face so far (x).
+pub const FACE_SWEPT_BYTES_PER_CELL: u64 = 16;
 
 /// The two pipelines of one Jacobi iteration.
 pub struct FacePipelines {
@@ -30,6 +32,8 @@ pub struct FacePipelines {
     pub gather: wgpu::ComputePipeline,
     /// Step 5, one invocation per point.
     pub velocity: wgpu::ComputePipeline,
+    /// The swept face depth's running maximum, one invocation per cell.
+    pub swept_depth: wgpu::ComputePipeline,
 }
 
 impl FacePipelines {
@@ -52,6 +56,7 @@ impl FacePipelines {
             triangles: pipeline("faces_triangles"),
             gather: pipeline("faces_gather"),
             velocity: pipeline("faces_velocity"),
+            swept_depth: pipeline("faces_swept_depth"),
         }
     }
 }
@@ -61,11 +66,23 @@ pub fn face_colliders(colliders: &[ColliderFrame]) -> Vec<u32> {
     (0..colliders.len() as u32).filter(|&k| colliders[k as usize].contact.faces).collect()
 }
 
-/// Bytes of the face-record buffer for an `nx x ny` cloth: the triangles'
-/// records, then the points' kept normals (zero when created, as step 5 leaves them).
-pub fn face_record_bytes(nx: u32, ny: u32) -> u64 {
-    (nx.saturating_sub(1) * ny.saturating_sub(1)) as u64 * FACE_RECORD_BYTES_PER_CELL
+/// Cells of an `nx x ny` cloth.
+pub fn cells(nx: u32, ny: u32) -> u64 {
+    (nx.saturating_sub(1) * ny.saturating_sub(1)) as u64
+}
+
+/// Where the swept depths of collider slot `k` start in the face-record buffer, in bytes.
+pub fn swept_offset(nx: u32, ny: u32, k: usize) -> u64 {
+    cells(nx, ny) * FACE_RECORD_BYTES_PER_CELL
         + (nx * ny) as u64 * FACE_KEPT_BYTES_PER_POINT
+        + k as u64 * cells(nx, ny) * FACE_SWEPT_BYTES_PER_CELL
+}
+
+/// Bytes of the face-record buffer for an `nx x ny` cloth and `capacity`
+/// collider slots: the triangles' records, the points' kept normals (zero
+/// when created, as step 5 leaves them), then each slot's swept depths.
+pub fn face_record_bytes(nx: u32, ny: u32, capacity: usize) -> u64 {
+    swept_offset(nx, ny, capacity.max(1))
 }
 
 /// Index of the [`Step`] record of the face passes of substep `s` (1-based)

@@ -24,7 +24,10 @@ use tela::{
 
 use crate::context::{GpuContext, LimitsUsed};
 use crate::error::GpuError;
-use crate::faces::{face_colliders, face_record_bytes, face_step_index, step_records, FacePipelines, FACE_ITERATIONS};
+use crate::faces::{
+    cells, face_colliders, face_record_bytes, face_step_index, step_records, swept_offset, FacePipelines,
+    FACE_ITERATIONS, FACE_SWEPT_BYTES_PER_CELL,
+};
 use crate::layout::{
     split3, ColliderRecord, FamilyGpu, MetricsPartial, Params, Step, MAX_FAMILIES, POINT_BYTES, WORK_REGIONS,
 };
@@ -136,6 +139,9 @@ pub struct GpuBackend {
     accel_valid: bool,
     /// Frames submitted since the last reset, for error messages.
     submitted: u64,
+    /// The colliders whose swept face depth the last frame computed (face
+    /// contact on), empty after a reset or a state write.
+    swept: Vec<u32>,
     /// The first device loss or uncaptured error, if any.
     failure: Arc<Mutex<Option<String>>>,
 }
@@ -325,7 +331,7 @@ impl GpuBackend {
             partials,
             readback,
             colliders,
-            face_records: buffer("face records", face_record_bytes(nx, ny), wgpu::BufferUsages::STORAGE),
+            face_records: buffer("face records", face_record_bytes(nx, ny, collider_capacity), usage_state),
         };
         ctx.queue.write_buffer(&buffers.steps, 0, &step_records(substeps, collider_capacity, step_stride));
 
@@ -464,6 +470,7 @@ impl GpuBackend {
             params,
             accel_valid: false,
             submitted: 0,
+            swept: Vec::new(),
             failure,
             fabric,
             ctx,
@@ -548,6 +555,26 @@ impl GpuBackend {
         Ok(())
     }
 
+    /// Collider `k`'s deepest face over the last frame's steps (faces.wgsl
+    /// `faces_swept_depth`), or NaN where the GPU did not compute it: a
+    /// collider without face contact, or no frame since a reset or a write.
+    fn swept_depth(&self, k: u32) -> Result<f64, SolverError> {
+        if !self.swept.contains(&k) {
+            return Ok(f64::NAN);
+        }
+        let (nx, ny) = (self.params.nx, self.params.ny);
+        let bytes = cells(nx, ny) * FACE_SWEPT_BYTES_PER_CELL;
+        if bytes == 0 {
+            return Ok(0.0);
+        }
+        let mut encoder = self.encoder();
+        let at = swept_offset(nx, ny, k as usize);
+        encoder.copy_buffer_to_buffer(&self.buffers.face_records, at, &self.buffers.readback, 0, bytes);
+        let raw = self.submit_and_map(encoder, bytes)?;
+        let f: &[f32] = bytemuck::cast_slice(&raw);
+        Ok(f.chunks(4).map(|c| c[0] as f64).fold(0.0, f64::max))
+    }
+
     /// Writes `records` to the collider buffer (grown if it is too small)
     /// and their count into [`Params`].
     fn write_colliders(&mut self, records: &[ColliderRecord]) {
@@ -566,6 +593,13 @@ impl GpuBackend {
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             );
             self.ctx.queue.write_buffer(&self.buffers.steps, 0, &steps);
+            let bytes = face_record_bytes(self.params.nx, self.params.ny, records.len());
+            self.buffers.face_records = buffer(
+                &self.ctx.device,
+                "face records",
+                bytes,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            );
             self.bind_group = make_bind_group(&self.ctx.device, &self.layout, &self.buffers);
             self.collider_capacity = records.len();
         }
@@ -598,6 +632,7 @@ impl GpuBackend {
                 self.dispatch_at(pass, &f.gather, index(it));
             }
             self.dispatch_at(pass, &f.velocity, index(0));
+            self.dispatch_at(pass, &f.swept_depth, index(0));
         }
     }
 
@@ -785,11 +820,18 @@ impl Backend for GpuBackend {
         self.params.faces = faces.len() as u32;
         self.write_colliders(&records);
         let mut encoder = self.encoder();
+        if !faces.is_empty() {
+            // The swept depths are this frame's running maxima.
+            let (nx, ny) = (self.params.nx, self.params.ny);
+            let at = swept_offset(nx, ny, 0);
+            encoder.clear_buffer(&self.buffers.face_records, at, Some(swept_offset(nx, ny, records.len()) - at));
+        }
         {
             let mut pass = encoder
                 .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("frame"), timestamp_writes: None });
             self.encode_frame(&mut pass, &faces);
         }
+        self.swept = faces;
         self.ctx.queue.submit([encoder.finish()]);
         // Frees finished work without waiting for this frame.
         self.ctx.device.poll(wgpu::PollType::Poll).map_err(|e| self.lost(e.to_string()))?;
@@ -803,6 +845,7 @@ impl Backend for GpuBackend {
     }
 
     fn reset(&mut self) -> Result<(), SolverError> {
+        self.swept.clear();
         self.rest();
         self.check()
     }
@@ -822,6 +865,7 @@ impl Backend for GpuBackend {
     }
 
     fn write_points(&mut self, s: &PointState) -> Result<(), SolverError> {
+        self.swept.clear();
         self.upload(s);
         self.check()
     }
@@ -854,15 +898,16 @@ impl Backend for GpuBackend {
             m.max_strain = m.max_strain.max(q.max_strain as f64);
             non_finite += q.non_finite as u64;
         }
+        let swept = (0..colliders.len() as u32).map(|k| self.swept_depth(k)).collect::<Result<Vec<f64>, _>>()?;
         let per_collider = parts[workgroups..]
             .chunks(workgroups)
-            .map(|layer| {
+            .zip(swept)
+            .map(|(layer, swept)| {
                 layer.iter().fold(ContactFigures::default(), |c, q| ContactFigures {
                     max_point_depth_m: c.max_point_depth_m.max(q.max_point_depth as f64),
                     max_face_depth_m: c.max_face_depth_m.max(q.max_face_depth as f64),
                     points_inside: c.points_inside + q.points_inside as u64,
-                    // Not computed on the GPU (docs/physics.md §9.x): NaN, as tela::metrics documents.
-                    max_face_depth_swept_m: f64::NAN,
+                    max_face_depth_swept_m: swept,
                 })
             })
             .collect();

@@ -676,3 +676,42 @@ fn faces_velocity(@builtin(global_invocation_id) id: vec3<u32>) {
         store_velocity(p, add_increment(v, -(vt * lost) - n * (vn * (1.0 + k.restitution))));
     }
 }
+
+// Where collider k's swept depths start in face_records: after the kept normals.
+fn swept_base(k: u32) -> u32 {
+    return kept_base() + params.n + k * (params.nx - 1u) * (params.ny - 1u);
+}
+
+// max_face_depth_swept_m (docs/physics.md §6) for a collider with faces on,
+// one invocation per cell: the deeper of its two triangles against the
+// step's end pose, after the face pass, kept as the frame's running maximum
+// (x of the cell's record; the host clears them at the frame's start).
+@compute @workgroup_size(16, 16, 1)
+fn faces_swept_depth(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x + 1u >= params.nx || id.y + 1u >= params.ny {
+        return;
+    }
+    let slot = dispatch_step.collider;
+    let k = colliders[slot];
+    let s = dispatch_step.s;
+    let a = id.y * params.nx + id.x;
+    var v = array<u32, 4>(a, a + 1u, a + params.nx + 1u, a + params.nx);
+    var l = array<vec3<f32>, 4>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var f = vec4<f32>(0.0);
+    for (var q = 0u; q < 4u; q++) {
+        l[q] = rotate_inv(rotation_at(k, s), relative_to(position(v[q]), translation_at(k, s)));
+        f[q] = shape_sdf(k, l[q]);
+    }
+    var depth = 0.0;
+    // [a, c, b] and [a, d, c], as Fabric::triangles.
+    for (var h = 0u; h < 2u; h++) {
+        let i1 = select(2u, 3u, h == 1u);
+        let i2 = select(1u, 2u, h == 1u);
+        let lo = min(f[0], min(f[i1], f[i2]));
+        if !out_of_reach(lo, longest_edge2(l[0], l[i1], l[i2])) {
+            depth = max(depth, triangle_deepest(k, l[0], l[i1], l[i2]).depth);
+        }
+    }
+    let at = swept_base(slot) + id.y * (params.nx - 1u) + id.x;
+    face_records[at] = vec4<f32>(max(face_records[at].x, depth), 0.0, 0.0, 0.0);
+}
