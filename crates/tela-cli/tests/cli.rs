@@ -171,8 +171,10 @@ fn a_blow_up_stops_the_run_and_keeps_what_was_written() {
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let rows = csv.lines().count() - 1;
     assert!(rows < 500, "stopped early ({rows} rows)");
-    assert!(!csv.contains("NaN") && !csv.contains("inf"), "no garbage rows");
-    for row in csv.lines().skip(1) {
+    // The last column, max_face_depth_swept_m, is NaN where the backend does not compute it (f32).
+    let kept = |row: &str| row[..row.rfind(',').unwrap()].to_string();
+    assert!(csv.lines().map(kept).all(|r| !r.contains("NaN") && !r.contains("inf")), "no garbage rows");
+    for row in csv.lines().skip(1).map(kept) {
         let strain: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
         assert!(strain <= 10.0, "a diverged frame was written: {row}");
     }

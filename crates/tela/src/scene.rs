@@ -80,6 +80,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("capsule-arm", include_str!("../../../scenes/capsule-arm.toml")),
     ("slope", include_str!("../../../scenes/slope.toml")),
     ("sphere-field", include_str!("../../../scenes/sphere-field.toml")),
+    ("rod-sweep", include_str!("../../../scenes/rod-sweep.toml")),
 ];
 
 /// A whole scene: cloth, springs, solver settings, collision and collider.

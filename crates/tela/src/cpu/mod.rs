@@ -15,6 +15,9 @@
 //! 3. The last sweep adds the increments with two-sum into `hi + lo` and runs
 //!    the collision response on each block against every collider's pose at
 //!    this step, while the block is in cache.
+//! 4. The face pass of colliders with `faces = true`, in f64 over the whole
+//!    cloth, and every collider's face depth for `max_face_depth_swept_m`
+//!    (`faces`; docs/physics.md §9).
 
 // SoA kernels index several arrays with one counter.
 #![allow(clippy::needless_range_loop)]
@@ -22,6 +25,7 @@
 mod chunks;
 mod contact;
 mod denormals;
+mod faces;
 mod forces;
 mod integrate;
 mod simd;
@@ -63,6 +67,14 @@ pub struct CpuOptions {
     /// SIMD level of the sweeps (default: the widest this CPU runs, or the
     /// `TELA_SIMD` environment variable: sse2, avx2, avx512, neon).
     pub simd: SimdLevel,
+    /// Compute `max_face_depth_swept_m` at every step in the f64 backend
+    /// (default: true, or the `TELA_SWEPT_FACES` environment variable: `0`
+    /// off, `1` also in f32, where it costs as much as the step itself on the
+    /// paper's scene); when off it is reported as NaN. The face pass of
+    /// colliders with `faces = true` runs either way.
+    pub swept_faces: bool,
+    /// Compute it in the f32 backend too (`TELA_SWEPT_FACES=1`).
+    pub swept_faces_f32: bool,
 }
 
 impl Default for CpuOptions {
@@ -80,7 +92,10 @@ impl Default for CpuOptions {
             }
             None => SimdLevel::best(),
         };
-        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd }
+        let swept = std::env::var("TELA_SWEPT_FACES").ok();
+        let swept_faces = swept.as_deref() != Some("0");
+        let swept_faces_f32 = swept.as_deref() == Some("1");
+        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd, swept_faces, swept_faces_f32 }
     }
 }
 
@@ -124,6 +139,11 @@ pub struct CpuBackend<T: Real> {
     step_colliders: Vec<StepCollider>,
     scratch_pos: Vec<[f64; 3]>,
     scratch_vel: Vec<[f64; 3]>,
+    /// The face pass and swept face depths, set up on the first frame with a collider.
+    faces: Option<Box<faces::FaceState>>,
+    /// Whether `faces.swept` holds the last frame's figures (not after a reset or write).
+    swept_valid: bool,
+    swept_faces: bool,
 }
 
 /// Builds the CPU backend for `precision` with the default options.
@@ -350,6 +370,9 @@ impl<T: Real> CpuBackend<T> {
             step_colliders: Vec::new(),
             scratch_pos: Vec::with_capacity(n),
             scratch_vel: Vec::with_capacity(n),
+            faces: None,
+            swept_valid: false,
+            swept_faces: options.swept_faces && (T::NAME == "f64" || options.swept_faces_f32),
             fabric,
             scene: scene.clone(),
         };
@@ -485,6 +508,7 @@ impl<T: Real> CpuBackend<T> {
 
     /// Rest positions, zero velocity, no integrator memory.
     fn reset_state(&mut self) {
+        self.swept_valid = false;
         self.pos = Compensated::from_f64(&self.fabric.rest_positions);
         self.vel = Compensated::from_f64(&vec![[0.0; 3]; self.fabric.points()]);
         self.after_state_write();
@@ -523,13 +547,30 @@ impl<T: Real> Backend for CpuBackend<T> {
         let dt = self.scene.solver.dt_s;
         // On the pool's threads, which flush subnormals (see `denormals`).
         let pool = self.pool.clone();
+        let need = self.swept_faces || colliders.iter().any(|c| c.contact.faces);
+        if need && !colliders.is_empty() && self.faces.is_none() {
+            self.faces = Some(Box::new(faces::FaceState::new(&self.fabric, self.swept_faces)));
+        }
+        if let Some(f) = &mut self.faces {
+            f.swept.clear();
+            f.swept.resize(colliders.len(), 0.0);
+        }
         pool.install(|| {
             for s in 1..=substeps {
                 self.step_colliders.clear();
                 self.step_colliders.extend(colliders.iter().map(|c| StepCollider::new(c, s, substeps, dt)));
+                if let (Some(f), false) = (&mut self.faces, colliders.is_empty()) {
+                    f.before_step(&self.pos, &self.step_colliders);
+                }
                 self.step();
+                if let (Some(f), false) = (&mut self.faces, colliders.is_empty()) {
+                    if f.after_step(&mut self.pos, &mut self.vel, &self.step_colliders) {
+                        self.load_state_stage();
+                    }
+                }
             }
         });
+        self.swept_valid = true;
         Ok(())
     }
 
@@ -549,6 +590,7 @@ impl<T: Real> Backend for CpuBackend<T> {
     }
 
     fn write_points(&mut self, s: &PointState) -> Result<(), SolverError> {
+        self.swept_valid = false;
         self.pos = Compensated { hi: soa_of(&s.pos_hi), lo: soa_of(&s.pos_lo) };
         self.vel = Compensated { hi: soa_of(&s.vel_hi), lo: soa_of(&s.vel_lo) };
         match &s.verlet_accel {
@@ -568,13 +610,31 @@ impl<T: Real> Backend for CpuBackend<T> {
     fn metrics(&mut self, colliders: &[ColliderAt]) -> Result<FrameMetrics, SolverError> {
         self.pos.to_f64(&mut self.scratch_pos);
         self.vel.to_f64(&mut self.scratch_vel);
-        Ok(metrics::compute(
+        let mut m = metrics::compute(
             &self.fabric,
             self.scene.solver.gravity_m_s2,
             &self.scratch_pos,
             &self.scratch_vel,
             colliders,
-        ))
+        );
+        // The swept depth of the frame just run; before any frame (or after a
+        // write), the state itself is the only step there is.
+        let swept = self.faces.as_ref().filter(|_| self.swept_valid).map(|f| &f.swept[..]).unwrap_or(&[]);
+        let per: Vec<_> = m
+            .colliders
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let s = if self.swept_faces {
+                    swept.get(k).copied().unwrap_or(0.0).max(c.max_face_depth_m)
+                } else {
+                    f64::NAN
+                };
+                metrics::ContactFigures { max_face_depth_swept_m: s, ..*c }
+            })
+            .collect();
+        m.set_contacts(per);
+        Ok(m)
     }
 
     fn positions(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {

@@ -1,0 +1,108 @@
+//! The face pass on the CPU backend (docs/physics.md §9; the algorithm is in
+//! `crate::faces`): after each step's point response, in f64, converted from
+//! and back to the backend's two-float state; and the swept face depth of
+//! every collider at every step.
+
+use glam::DVec3;
+
+use super::contact::StepCollider;
+use super::soa::Compensated;
+use crate::fabric::Fabric;
+use crate::faces::FacePass;
+use crate::real::Real;
+
+/// What the face pass keeps between steps: set up once, on the first frame with a collider.
+pub struct FaceState {
+    pass: FacePass,
+    /// Positions at the step's start, after it, and velocities after it, in f64.
+    x0: Vec<DVec3>,
+    x: Vec<DVec3>,
+    v: Vec<DVec3>,
+    /// Inverse-mass weights: 1 free, 0 pinned (every free point has the same mass).
+    w: Vec<f64>,
+    /// Per collider, the deepest face so far in this frame, in m.
+    pub swept: Vec<f64>,
+    /// Whether to compute `swept`.
+    track: bool,
+}
+
+fn read<T: Real>(c: &Compensated<T>, out: &mut [DVec3]) {
+    for (p, o) in out.iter_mut().enumerate() {
+        *o = DVec3::new(
+            c.hi.c[0][p].f64() + c.lo.c[0][p].f64(),
+            c.hi.c[1][p].f64() + c.lo.c[1][p].f64(),
+            c.hi.c[2][p].f64() + c.lo.c[2][p].f64(),
+        );
+    }
+}
+
+fn write<T: Real>(c: &mut Compensated<T>, i: usize, x: DVec3) {
+    for d in 0..3 {
+        let h = T::of(x[d]);
+        c.hi.c[d][i] = h;
+        c.lo.c[d][i] = T::of(x[d] - h.f64());
+    }
+}
+
+impl FaceState {
+    pub fn new(fabric: &Fabric, track: bool) -> Self {
+        let n = fabric.points();
+        Self {
+            pass: FacePass::new(fabric),
+            x0: vec![DVec3::ZERO; n],
+            x: vec![DVec3::ZERO; n],
+            v: vec![DVec3::ZERO; n],
+            w: fabric.inv_mass.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect(),
+            swept: Vec::new(),
+            track,
+        }
+    }
+
+    /// Before a step: its start positions, if a collider has faces on.
+    pub fn before_step<T: Real>(&mut self, pos: &Compensated<T>, colliders: &[StepCollider]) {
+        if colliders.iter().any(|c| c.frame.contact.faces) {
+            read(pos, &mut self.x0);
+        }
+    }
+
+    /// After a step: the face pass of every collider with faces on, in order,
+    /// then every collider's face depth. Returns whether a point moved (the
+    /// caller then reloads its stage input from the state).
+    pub fn after_step<T: Real>(
+        &mut self,
+        pos: &mut Compensated<T>,
+        vel: &mut Compensated<T>,
+        colliders: &[StepCollider],
+    ) -> bool {
+        let faces = colliders.iter().any(|c| c.frame.contact.faces);
+        if !faces && !self.track {
+            return false;
+        }
+        read(pos, &mut self.x);
+        let mut changed = false;
+        for c in colliders.iter().filter(|c| c.frame.contact.faces) {
+            read(vel, &mut self.v);
+            let moved = self.pass.apply(&c.frame, &c.start, &c.end, c.dt, &self.x0, &mut self.x, &mut self.v, &self.w);
+            if moved == 0 {
+                continue;
+            }
+            changed = true;
+            for &i in self.pass.candidates() {
+                let i = i as usize;
+                if self.pass.moved(i) {
+                    write(pos, i, self.x[i]);
+                    write(vel, i, self.v[i]);
+                }
+            }
+        }
+        if !self.track {
+            return changed;
+        }
+        self.swept.resize(colliders.len(), 0.0);
+        for (k, c) in colliders.iter().enumerate() {
+            let d = self.pass.max_depth(&c.frame.shape, &c.end, &self.x);
+            self.swept[k] = self.swept[k].max(d);
+        }
+        changed
+    }
+}
