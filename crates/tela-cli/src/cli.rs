@@ -39,7 +39,7 @@ pub enum Command {
 #[derive(Args, Clone)]
 pub struct SceneArgs {
     /// A preset name (paper-static, paper-moving, drape-bend, drape-table, capsule-arm, slope,
-    /// sphere-field) or a path to a scene .toml.
+    /// sphere-field, rod-sweep) or a path to a scene .toml.
     pub scene: String,
     /// Collision response of every collider (ray-sphere: of every sphere), overriding the scene's.
     #[arg(long, value_name = "reflect|ray-sphere|project")]
