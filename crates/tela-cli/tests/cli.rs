@@ -72,7 +72,8 @@ fn run_writes_metrics_mesh_and_record() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain"
+        "frame,time_s,max_point_depth_m,max_face_depth_m,points_inside,kinetic_j,potential_j,max_strain,\
+         max_face_depth_swept_m"
     );
     assert_eq!(lines.len(), 4);
     assert!(lines[1].starts_with("1,0.000250000,"), "{}", lines[1]);
@@ -170,8 +171,10 @@ fn a_blow_up_stops_the_run_and_keeps_what_was_written() {
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let rows = csv.lines().count() - 1;
     assert!(rows < 500, "stopped early ({rows} rows)");
-    assert!(!csv.contains("NaN") && !csv.contains("inf"), "no garbage rows");
-    for row in csv.lines().skip(1) {
+    // The last column, max_face_depth_swept_m, is NaN where the backend does not compute it (f32).
+    let kept = |row: &str| row[..row.rfind(',').unwrap()].to_string();
+    assert!(csv.lines().map(kept).all(|r| !r.contains("NaN") && !r.contains("inf")), "no garbage rows");
+    for row in csv.lines().skip(1).map(kept) {
         let strain: f64 = row.rsplit(',').next().unwrap().parse().unwrap();
         assert!(strain <= 10.0, "a diverged frame was written: {row}");
     }
