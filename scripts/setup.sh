@@ -23,3 +23,36 @@ if ! command -v cargo >/dev/null 2>&1; then
     exit 1
   fi
 fi
+
+# Python (crates/tela-py): a virtualenv at .venv (or $TELA_VENV) with the pinned
+# crates/tela-py/requirements-dev.txt, and the tela module built into it with
+# maturin. The packages are installed only when the pins changed (a stamp in
+# the venv); the module is rebuilt incrementally (cargo's target/).
+# Run by scripts/test.sh, and by `bash scripts/setup.sh` itself; the other scripts that
+# source this file need no Python.
+tela_setup_python() {
+  tela_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+  TELA_VENV="${TELA_VENV:-$tela_root/.venv}"
+  if [ ! -x "$TELA_VENV/bin/python" ]; then
+    if ! python3 -c "import venv, ensurepip" >/dev/null 2>&1; then
+      if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+      $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3-venv >/dev/null
+    fi
+    echo "setup: creating $TELA_VENV"
+    python3 -m venv "$TELA_VENV"
+  fi
+  tela_pins="$(sha256sum "$tela_root/crates/tela-py/requirements-dev.txt" | cut -d' ' -f1)"
+  if [ "$(cat "$TELA_VENV/.tela-requirements" 2>/dev/null)" != "$tela_pins" ]; then
+    echo "setup: installing crates/tela-py/requirements-dev.txt into $TELA_VENV"
+    "$TELA_VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$tela_root/crates/tela-py/requirements-dev.txt"
+    echo "$tela_pins" >"$TELA_VENV/.tela-requirements"
+  fi
+  # pyo3's build script then sees the same interpreter for cargo's builds and maturin's.
+  export PYO3_PYTHON="$TELA_VENV/bin/python"
+  # maturin's build backend runs the venv's `maturin`: the venv's bin first on PATH.
+  PATH="$TELA_VENV/bin:$PATH" "$TELA_VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation \
+    --no-deps "$tela_root/crates/tela-py"
+}
+if [ "${BASH_SOURCE[0]}" = "$0" ]; then
+  tela_setup_python
+fi

@@ -281,7 +281,9 @@ impl Collider {
                 };
                 Pose { translation, rotation }
             }
-            _ => self.state.pose,
+            // The scene's place (the user's offset is added by the caller) in the pose's current rotation.
+            Motion::Static => Pose { translation: self.base.translation, ..self.state.pose },
+            Motion::Lerp { .. } => self.state.pose,
         }
     }
 }

@@ -320,6 +320,41 @@ impl Simulation {
         }
     }
 
+    /// Sets collider `k`'s restitution `e` in [0, 1] and Coulomb friction
+    /// `mu` >= 0 (docs/physics.md §5), from the coming frame on.
+    pub fn set_contact_coefficients(&mut self, k: usize, restitution: f64, friction: f64) -> Result<(), String> {
+        let c = self.colliders.get_mut(k).ok_or_else(|| format!("there is no collider {k}"))?;
+        if !(0.0..=1.0).contains(&restitution) {
+            return Err(format!("collider[{k}].restitution = {restitution} must be a number in [0, 1]"));
+        }
+        if !(friction.is_finite() && friction >= 0.0) {
+            return Err(format!("collider[{k}].friction = {friction} must be a finite number >= 0"));
+        }
+        c.contact.restitution = restitution;
+        c.contact.friction = friction;
+        Ok(())
+    }
+
+    /// Turns collider `k` to `rotation` (a quaternion `[x, y, z, w]`, normalised
+    /// here) from the coming frame on; a keyframed collider takes its rotation
+    /// from its keys and is refused.
+    pub fn set_collider_rotation(&mut self, k: usize, rotation: [f64; 4]) -> Result<(), String> {
+        let c = self.colliders.get_mut(k).ok_or_else(|| format!("there is no collider {k}"))?;
+        if matches!(c.motion(), crate::scene::Motion::Keyframes { .. }) {
+            return Err(format!("collider[{k}] ({}) is keyframed: its rotation comes from its keys", c.name));
+        }
+        let q = glam::DQuat::from_array(rotation);
+        if !(q.is_finite() && q.length() > 0.0) {
+            return Err(format!(
+                "collider[{k}].rotation = {rotation:?} must be a finite, non-zero quaternion [x, y, z, w]"
+            ));
+        }
+        let mut s = c.state();
+        s.pose.rotation = q.normalize().to_array();
+        c.set_state(s);
+        Ok(())
+    }
+
     /// Steps `frames` frames, calling `on_frame` with each frame's metrics;
     /// stops with [`SolverError::BlowUp`] at the first frame whose state is not
     /// finite or whose strain exceeds [`BLOW_UP_STRAIN`], before it is reported.
