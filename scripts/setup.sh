@@ -52,6 +52,27 @@ tela_setup_python() {
   # maturin's build backend runs the venv's `maturin`: the venv's bin first on PATH.
   PATH="$TELA_VENV/bin:$PATH" "$TELA_VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation \
     --no-deps "$tela_root/crates/tela-py"
+  tela_setup_export_tools
+}
+# Export checks (crates/tela-cli/tests/export.rs): Pixar's USD (usd-core) and
+# pygltflib in the same virtualenv, pinned in crates/tela-export/tests/tools/requirements.txt
+# and installed when the pins change; the Khronos glTF validator (npm) in that folder's node_modules.
+tela_setup_export_tools() {
+  local tools="$tela_root/crates/tela-export/tests/tools" pins
+  pins="$(sha256sum "$tools/requirements.txt" | cut -d' ' -f1)"
+  if [ "$(cat "$TELA_VENV/.tela-export-requirements" 2>/dev/null)" != "$pins" ]; then
+    echo "setup: installing crates/tela-export/tests/tools/requirements.txt into $TELA_VENV"
+    "$TELA_VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$tools/requirements.txt"
+    echo "$pins" >"$TELA_VENV/.tela-export-requirements"
+  fi
+  if [ ! -f "$tools/node_modules/gltf-validator/package.json" ]; then
+    if ! command -v npm >/dev/null 2>&1; then
+      if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
+      $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq nodejs npm >/dev/null
+    fi
+    echo "setup: installing the glTF validator into $tools/node_modules"
+    (cd "$tools" && npm ci --no-audit --no-fund --silent)
+  fi
 }
 if [ "${BASH_SOURCE[0]}" = "$0" ]; then
   tela_setup_python

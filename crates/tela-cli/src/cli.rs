@@ -117,7 +117,11 @@ pub struct RunArgs {
     /// Also write one OBJ per exported frame into this directory.
     #[arg(long, value_name = "DIR", conflicts_with = "resume")]
     pub export_obj: Option<PathBuf>,
-    /// With --export-obj: write every k-th frame.
+    /// Also record the run as an animation: `--export usd FILE.usda` (USD) or `--export gltf
+    /// FILE.glb` (glTF), the cloth and every collider, from frame 0; repeatable.
+    #[arg(long, num_args = 2, value_names = ["usd|gltf", "FILE"], action = clap::ArgAction::Append, conflicts_with = "resume")]
+    pub export: Vec<String>,
+    /// With --export-obj and --export: write every k-th frame.
     #[arg(long, default_value_t = 1, value_name = "K", conflicts_with = "resume")]
     pub every: u64,
     /// Run even if dt exceeds the stable estimate.

@@ -27,6 +27,8 @@ use tela::{
     SceneError, Simulation, SolverError, CHECKPOINT_FILE,
 };
 
+use tela_export::{ExportError, Format, Recorder};
+
 use crate::backend::make_solver;
 use crate::cli::RunArgs;
 use crate::{interrupt, io_failure, Failure};
@@ -152,7 +154,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         Some(dir) => resume(dir, &args)?,
         None => start(&args)?,
     };
-    execute(job)
+    // --export conflicts with --resume: a resumed run has none.
+    let exports = recorders(&args.export, &job.sim, args.every)?;
+    execute(job, exports)
 }
 
 fn start(args: &RunArgs) -> Result<Job, Failure> {
@@ -293,7 +297,7 @@ fn save(sim: &mut Simulation, settings: CheckpointSettings, record: &Record, pat
     ck.write(path).map_err(|e| SolverError::Backend(e.to_string()))
 }
 
-fn execute(job: Job) -> Result<(), Failure> {
+fn execute(job: Job, mut exports: Vec<Recorder>) -> Result<(), Failure> {
     let Job { mut sim, out, mut csv, csv_path, mut record, settings, resumed_from } = job;
     let scene = sim.scene().clone();
     let ck_path = out.join(CHECKPOINT_FILE);
@@ -304,8 +308,15 @@ fn execute(job: Job) -> Result<(), Failure> {
     let started = Instant::now();
     let mut last: Option<FrameMetrics> = None;
     let csv_err = |e: std::io::Error| SolverError::Backend(format!("cannot write {}: {e}", csv_path.display()));
+    let export_err = |e: ExportError| SolverError::Backend(e.to_string());
+    for r in &mut exports {
+        r.frame(&mut sim).map_err(export_err)?;
+    }
     let outcome = sim.run_frames(frames - sim.frame(), |s, m| {
         writeln!(csv, "{}", m.csv_row()).map_err(csv_err)?;
+        for r in &mut exports {
+            r.frame(s).map_err(export_err)?;
+        }
         if let Some(dir) = &record.export_obj {
             if m.frame % record.every == 0 {
                 export_frame(s, &dir.join(format!("frame_{:04}.obj", m.frame)))?;
@@ -392,6 +403,12 @@ fn execute(job: Job) -> Result<(), Failure> {
     let json_path = out.join("run.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&run_record).expect("json"))
         .map_err(|e| io_failure(&json_path, e))?;
+    // The frames recorded up to a blow-up or an interrupt make a whole file too.
+    for r in exports {
+        let s = r.finish().map_err(export_failure)?;
+        let (first, last) = s.frame_range;
+        eprintln!("wrote {} ({}: {} frames, {first} to {last})", s.path.display(), s.format, s.frames);
+    }
     outcome?;
     if interrupted {
         interrupt::exit(&format!(
@@ -462,5 +479,23 @@ impl Worst {
             "max_strain": self.max_strain,
             "last_frame": last,
         })
+    }
+}
+
+/// The `--export FORMAT FILE` recorders of a run starting at `sim`'s frame.
+fn recorders(pairs: &[String], sim: &Simulation, every: u64) -> Result<Vec<Recorder>, Failure> {
+    pairs
+        .chunks(2)
+        .map(|p| {
+            let format: Format = p[0].parse().map_err(export_failure)?;
+            Recorder::create(&p[1], format, sim, every).map_err(export_failure)
+        })
+        .collect()
+}
+
+fn export_failure(e: ExportError) -> Failure {
+    match e {
+        ExportError::Input(m) => Failure::Input(m),
+        e => Failure::Run(e.to_string()),
     }
 }
