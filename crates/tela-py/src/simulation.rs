@@ -200,6 +200,59 @@ impl Simulation {
         indices_out(py, tris)
     }
 
+    /// Records `frames` frames into `path`, an animation for Blender, Houdini
+    /// or Omniverse: `.usda` (USD: a `Mesh` with time-sampled points, collider
+    /// prims with animated transforms) or `.glb` (glTF: morph targets with
+    /// step weights, collider nodes). The current state is written first, then
+    /// every `every`-th frame; the file streams to disk. Steps as `step` does
+    /// (GIL released, Ctrl-C between frames: the file is still finished with
+    /// the frames so far); returns a dict: path, format, frames (recorded),
+    /// first_frame, last_frame, bytes.
+    #[pyo3(signature = (path, frames, every = 1))]
+    fn record<'py>(
+        &self,
+        py: Python<'py>,
+        path: std::path::PathBuf,
+        frames: u64,
+        every: u64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use tela_export::{Format, Recorder};
+        let format = Format::from_path(&path).map_err(export_error)?;
+        let mut rec = Recorder::create(&path, format, &self.lock(), every).map_err(export_error)?;
+        rec.frame(&mut self.lock()).map_err(export_error)?;
+        for _ in 0..frames {
+            let step = py.detach(|| {
+                let mut sim = self.lock();
+                let mut failed = None;
+                let run = sim.run_frames(1, |s, _| {
+                    rec.frame(s).map(|_| ()).map_err(|e| {
+                        let message = e.to_string();
+                        failed = Some(e);
+                        tela::SolverError::Backend(message)
+                    })
+                });
+                match (failed, run) {
+                    (Some(e), _) => Err(export_error(e)),
+                    (None, r) => r.map_err(from_solver),
+                }
+            });
+            // A blow-up or Ctrl-C still leaves the file of the frames before it.
+            if let Err(e) = step.and_then(|_| py.check_signals()) {
+                rec.finish().map_err(export_error)?;
+                return Err(e);
+            }
+        }
+        let s = rec.finish().map_err(export_error)?;
+        let d = PyDict::new(py);
+        d.set_item("path", s.path)?;
+        d.set_item("format", s.format.name())?;
+        d.set_item("frames", s.frames)?;
+        d.set_item("first_frame", s.frame_range.0)?;
+        d.set_item("last_frame", s.frame_range.1)?;
+        d.set_item("bytes", s.bytes)?;
+        Ok(d)
+    }
+
     /// The colliders, in the scene's order (the legacy `[sphere]` first): a
     /// list-like of `Collider`, whose pose and contact settings can be changed between frames.
     #[getter]
@@ -234,6 +287,16 @@ impl Simulation {
         // Velocity Verlet's kept acceleration belonged to the old state: the backend recomputes it.
         p.verlet_accel = None;
         sim.backend_mut().write_points(&p).map_err(from_solver)
+    }
+}
+
+/// An export failure: a bad argument is a `SceneError`, a failed write an
+/// `OSError`, a failing simulation a `SolverError`, each with the CLI's message.
+fn export_error(e: tela_export::ExportError) -> PyErr {
+    match e {
+        tela_export::ExportError::Input(m) => scene_error(m),
+        tela_export::ExportError::Solver(e) => from_solver(e),
+        e @ tela_export::ExportError::Io { .. } => pyo3::exceptions::PyOSError::new_err(e.to_string()),
     }
 }
 

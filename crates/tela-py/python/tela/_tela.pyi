@@ -134,5 +134,9 @@ class Simulation:
     def reset(self) -> None: ...
     def metrics(self) -> Dict[str, Union[int, float]]:
         """metrics.csv's columns (``METRICS``) for the current state: depths in m, energies in J."""
+    def record(self, path: Union[str, "PathLike[str]"], frames: int, every: int = 1) -> Dict[str, Any]:
+        """Steps ``frames`` frames into an animation file: ``.usda`` (USD) or ``.glb`` (glTF), the current
+        state first, then every ``every``-th frame, streamed to disk; GIL released, Ctrl-C between frames
+        (the file still finished). Returns path, format, frames, first_frame, last_frame, bytes."""
     def triangles(self) -> npt.NDArray[np.int64]:
         """(m, 3) point indices, two triangles per grid cell."""
