@@ -22,6 +22,7 @@ mod error;
 mod layout;
 mod shaders;
 mod solver;
+mod xpbd;
 
 pub use context::{adapter_report, AdapterReport, GpuContext, LimitsUsed};
 pub use error::GpuError;

@@ -15,6 +15,8 @@ pub const PER_STAGE: &str = include_str!("shaders/per_stage.wgsl");
 pub const FUSED_SMALL_CLOTH: &str = include_str!("shaders/fused_small_cloth.wgsl");
 /// Entry point of the metrics reduction (docs/physics.md §6).
 pub const METRICS: &str = include_str!("shaders/metrics.wgsl");
+/// Entry points of XPBD's substep (docs/physics.md §10).
+pub const XPBD: &str = include_str!("shaders/xpbd.wgsl");
 
 /// Every `.wgsl` file, by name.
 pub const SHADER_FILES: &[(&str, &str)] = &[
@@ -24,6 +26,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("per_stage.wgsl", PER_STAGE),
     ("fused_small_cloth.wgsl", FUSED_SMALL_CLOTH),
     ("metrics.wgsl", METRICS),
+    ("xpbd.wgsl", XPBD),
 ];
 
 /// The modules the solver compiles, as lists of files.
@@ -31,6 +34,7 @@ pub const SHADER_MODULES: &[(&str, &[&str])] = &[
     ("per_stage", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "per_stage.wgsl"]),
     ("fused_small_cloth", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "fused_small_cloth.wgsl"]),
     ("metrics", &["cloth.wgsl", "collide.wgsl", "metrics.wgsl"]),
+    ("xpbd", &["cloth.wgsl", "collide.wgsl", "xpbd.wgsl"]),
 ];
 
 /// The source of module `name` (one of [`SHADER_MODULES`]).

@@ -85,6 +85,7 @@ struct Pipelines {
     verlet_accumulate_spring_forces: Option<wgpu::ComputePipeline>,
     verlet_kick: Option<wgpu::ComputePipeline>,
     fused: Option<wgpu::ComputePipeline>,
+    xpbd: Option<crate::xpbd::XpbdPipelines>,
     metrics: wgpu::ComputePipeline,
 }
 
@@ -274,6 +275,8 @@ impl GpuBackend {
         }
 
         let path = match options.path {
+            // XPBD has per-stage kernels only (xpbd.wgsl).
+            _ if scene.solver.integrator == Integrator::Xpbd => KernelPath::PerStage,
             KernelPath::PerStage => KernelPath::PerStage,
             KernelPath::FusedSmallCloth if limits.fused_supported() => KernelPath::FusedSmallCloth,
             KernelPath::Auto
@@ -373,6 +376,8 @@ impl GpuBackend {
             Integrator::Rk4 => crate::layout::INTEGRATOR_RK4,
             Integrator::SymplecticEuler => crate::layout::INTEGRATOR_SYMPLECTIC_EULER,
             Integrator::Verlet => crate::layout::INTEGRATOR_VERLET,
+            // Never fused (see `path`).
+            Integrator::Xpbd => crate::layout::INTEGRATOR_RK4,
         });
         let per_stage_needed = path == KernelPath::PerStage;
         let pipelines = Pipelines {
@@ -398,6 +403,12 @@ impl GpuBackend {
             } else {
                 None
             },
+            xpbd: if integrator == Integrator::Xpbd {
+                let m = module("xpbd")?;
+                Some(crate::xpbd::XpbdPipelines::new(&tela::xpbd_constants(scene), |e, c| pipeline(&m, e, c)))
+            } else {
+                None
+            },
             metrics: pipeline(&metrics_module, "metrics_reduce", &[]),
         };
         if let Some(e) = pollster::block_on(oom.pop()) {
@@ -417,9 +428,9 @@ impl GpuBackend {
             ny,
             n: n as u32,
             families: fabric.families.len() as u32,
-            dt: scene.solver.dt_s as f32,
-            half_dt: (scene.solver.dt_s as f32) * 0.5,
-            sixth_dt: (scene.solver.dt_s as f32) / 6.0,
+            dt: scene.step_s() as f32,
+            half_dt: (scene.step_s() as f32) * 0.5,
+            sixth_dt: (scene.step_s() as f32) / 6.0,
             substeps,
             gravity: scene.solver.gravity_m_s2.map(|g| g as f32),
             point_mass: fabric.point_mass as f32,
@@ -579,6 +590,11 @@ impl GpuBackend {
                         self.dispatch(pass, drift, s);
                         self.dispatch(pass, forces, s);
                         self.dispatch(pass, kick, s);
+                    }
+                }
+                Integrator::Xpbd => {
+                    for k in p.xpbd.iter().flat_map(|x| x.substep()) {
+                        self.dispatch(pass, k, s);
                     }
                 }
             }

@@ -222,3 +222,29 @@ fn sphere_field_agrees_with_cpu_f64() {
     let every: Vec<usize> = (0..64).collect();
     agree_preset("sphere-field", &scene, 15, &every, KernelPath::PerStage);
 }
+
+/// XPBD (docs/physics.md §10) at 1/60 s in 20 substeps: the GPU's Jacobi
+/// passes are the CPU's, operation for operation, so they agree as the other
+/// integrators do: paper-moving with ray-sphere under `TOL_M`, drape-table
+/// (`project` with friction on a rounded box) under `PRESET_TOL_M`.
+#[test]
+fn xpbd_agrees_with_cpu_f64() {
+    let mut scene = paper("paper-moving", Response::RaySphere);
+    scene.solver.integrator = Integrator::Xpbd;
+    agree("xpbd paper-moving ray-sphere", &scene, 3, KernelPath::Auto);
+    let mut table = preset("drape-table", Some(0.6 + 0.0069 + 0.005));
+    table.solver.integrator = Integrator::Xpbd;
+    agree_preset("xpbd drape-table", &table, 4, &[0], KernelPath::Auto);
+}
+
+#[test]
+fn xpbd_reset_replays_the_same_run() {
+    let mut scene = paper("paper-moving", Response::RaySphere);
+    scene.solver.integrator = Integrator::Xpbd;
+    let mut gpu = gpu(&scene, KernelPath::Auto);
+    run(&mut gpu, 2);
+    let first = gpu.positions().expect("positions");
+    gpu.reset().expect("reset");
+    run(&mut gpu, 2);
+    assert_eq!(gpu.positions().expect("positions"), first, "a reset XPBD run must repeat bit for bit");
+}

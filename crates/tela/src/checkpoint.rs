@@ -247,7 +247,7 @@ impl Checkpoint {
 
     /// Simulated time in s, as the simulation computes it (`steps * dt`).
     pub fn time_s(&self) -> f64 {
-        self.state.steps as f64 * self.scene.solver.dt_s
+        self.state.steps as f64 * self.scene.step_s()
     }
 
     /// Writes the checkpoint to `path` atomically: to a temporary file beside
@@ -359,11 +359,8 @@ impl Checkpoint {
                 format!("its settings say {} and its scene {}", s.integrator.name(), scene.solver.integrator.name()),
             ),
             (
-                Some(header.steps) == header.frame.checked_mul(scene.solver.substeps as u64),
-                format!(
-                    "{} steps do not make {} frames of {} steps",
-                    header.steps, header.frame, scene.solver.substeps
-                ),
+                Some(header.steps) == header.frame.checked_mul(scene.substeps() as u64),
+                format!("{} steps do not make {} frames of {} steps", header.steps, header.frame, scene.substeps()),
             ),
             (
                 !header.verlet_accel || s.integrator == Integrator::Verlet,

@@ -31,6 +31,7 @@ mod scene;
 mod shapes;
 mod simulation;
 mod stability;
+mod xpbd;
 
 pub use backend_kind::BackendKind;
 pub use checkpoint::{Checkpoint, CheckpointError, CheckpointSettings, CHECKPOINT_FILE, CHECKPOINT_FORMAT};
@@ -59,6 +60,7 @@ pub use simulation::{
     check_blow_up, Backend, BackendInfo, PointState, Precision, Simulation, SolverInfo, State, BLOW_UP_STRAIN,
 };
 pub use stability::{estimate as estimate_stability, StabilityEstimate};
+pub use xpbd::{constants_for as xpbd_constants_for, xpbd_constants, XpbdConstants, DAMPING_TARGET, POSITION_TARGET};
 
 /// Vectors and rotations in f64, as the API takes them.
 pub use glam::{DQuat, DVec3};

@@ -16,9 +16,11 @@
 //! | `springs.<type>.enabled` | - | structural, shear: true; bend: false | whether that spring type exists |
 //! | `springs.<type>.k_n_per_m` | N/m | 35000.0 | stiffness `k` |
 //! | `springs.<type>.c_ns_per_m` | N s/m | 100.0 | damping `c` along the spring axis |
-//! | `solver.integrator` | - | `"rk4"` | `"rk4"`, `"symplectic-euler"` or `"verlet"` |
-//! | `solver.dt_s` | s | 5e-6 | time step |
-//! | `solver.substeps` | steps | 400 | steps per frame (1 to 10,000,000) |
+//! | `solver.integrator` | - | `"rk4"` | `"rk4"`, `"symplectic-euler"`, `"verlet"` or `"xpbd"` (position-based, small steps: docs/physics.md §10) |
+//! | `solver.dt_s` | s | 5e-6 | time step of `rk4`, `symplectic-euler` and `verlet` (`xpbd` ignores it) |
+//! | `solver.substeps` | steps | 400 | steps per frame of `rk4`, `symplectic-euler` and `verlet` (1 to 10,000,000; `xpbd` ignores it) |
+//! | `solver.xpbd_frame_s` | s | 1/60 | `xpbd`: a frame's simulated time (in (0, 1]) |
+//! | `solver.xpbd_substeps` | steps | 20 | `xpbd`: substeps per frame, one constraint iteration each (1 to 10,000,000); the substep is `xpbd_frame_s / xpbd_substeps` |
 //! | `solver.frames` | frames | 800 | frames a run makes unless told otherwise (1 to 1,000,000,000) |
 //! | `solver.gravity_m_s2` | m/s^2 | [0, -9.80665, 0] | gravity |
 //! | `collision.response` | - | `"ray-sphere"` | the `[sphere]`'s response: `"reflect"` (paper method 1), `"ray-sphere"` (method 2) or `"project"` |
@@ -218,24 +220,29 @@ pub enum Integrator {
     SymplecticEuler,
     /// Velocity Verlet; damping sees the predicted end-of-step velocity (1 evaluation).
     Verlet,
+    /// Extended position-based dynamics with small substeps (docs/physics.md §10):
+    /// one Jacobi iteration of distance constraints per substep.
+    Xpbd,
 }
 
 impl Integrator {
     /// Every integrator.
-    pub const ALL: [Integrator; 3] = [Self::Rk4, Self::SymplecticEuler, Self::Verlet];
+    pub const ALL: [Integrator; 4] = [Self::Rk4, Self::SymplecticEuler, Self::Verlet, Self::Xpbd];
     /// The name used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Self::Rk4 => "rk4",
             Self::SymplecticEuler => "symplectic-euler",
             Self::Verlet => "verlet",
+            Self::Xpbd => "xpbd",
         }
     }
-    /// Force evaluations per step.
+    /// Force evaluations per step (XPBD: constraint passes per substep).
     pub fn stages(self) -> u32 {
         match self {
             Self::Rk4 => 4,
             Self::SymplecticEuler | Self::Verlet => 1,
+            Self::Xpbd => 2,
         }
     }
 }
@@ -246,7 +253,7 @@ impl std::str::FromStr for Integrator {
         Self::ALL
             .into_iter()
             .find(|i| i.name() == s)
-            .ok_or_else(|| format!("unknown integrator `{s}`: use rk4, symplectic-euler or verlet"))
+            .ok_or_else(|| format!("unknown integrator `{s}`: use rk4, symplectic-euler, verlet or xpbd"))
     }
 }
 
@@ -264,11 +271,28 @@ pub struct SolverParams {
     pub frames: i64,
     /// Gravity in m/s^2 (default: [0, -9.80665, 0]).
     pub gravity_m_s2: [f64; 3],
+    /// XPBD: a frame's simulated time in s (default: 1/60).
+    pub xpbd_frame_s: f64,
+    /// XPBD: substeps per frame (default: 20).
+    pub xpbd_substeps: i64,
 }
+
+/// `solver.xpbd_frame_s`'s default: a 60 Hz frame.
+pub const XPBD_FRAME_S: f64 = 1.0 / 60.0;
+/// `solver.xpbd_substeps`'s default.
+pub const XPBD_SUBSTEPS: i64 = 20;
 
 impl Default for SolverParams {
     fn default() -> Self {
-        Self { integrator: Integrator::Rk4, dt_s: 5e-6, substeps: 400, frames: 800, gravity_m_s2: [0.0, -9.80665, 0.0] }
+        Self {
+            integrator: Integrator::Rk4,
+            dt_s: 5e-6,
+            substeps: 400,
+            frames: 800,
+            gravity_m_s2: [0.0, -9.80665, 0.0],
+            xpbd_frame_s: XPBD_FRAME_S,
+            xpbd_substeps: XPBD_SUBSTEPS,
+        }
     }
 }
 
@@ -573,9 +597,25 @@ impl Scene {
     pub fn points(&self) -> usize {
         self.nx() * self.ny()
     }
-    /// Steps per frame.
+    /// Steps per frame: `solver.substeps`, or `solver.xpbd_substeps` under XPBD.
     pub fn substeps(&self) -> u32 {
-        self.solver.substeps as u32
+        match self.solver.integrator {
+            Integrator::Xpbd => self.solver.xpbd_substeps as u32,
+            _ => self.solver.substeps as u32,
+        }
+    }
+
+    /// One step in s: `solver.dt_s`, or `xpbd_frame_s / xpbd_substeps` under XPBD.
+    pub fn step_s(&self) -> f64 {
+        match self.solver.integrator {
+            Integrator::Xpbd => self.solver.xpbd_frame_s / self.solver.xpbd_substeps as f64,
+            _ => self.solver.dt_s,
+        }
+    }
+
+    /// One frame's simulated time in s.
+    pub fn frame_s(&self) -> f64 {
+        self.step_s() * self.substeps() as f64
     }
 
     /// Pinned points as resolved grid coordinates `(i, j)`.
@@ -703,6 +743,20 @@ impl Scene {
             "set the default frame count, e.g. 800",
         )?;
         finite3("solver.gravity_m_s2", s.gravity_m_s2)?;
+        check(
+            s.xpbd_frame_s.is_finite() && s.xpbd_frame_s > 0.0 && s.xpbd_frame_s <= 1.0,
+            "solver.xpbd_frame_s",
+            s.xpbd_frame_s,
+            "must lie in (0, 1]",
+            "give an XPBD frame's simulated time in seconds, e.g. 0.016666666666666666 (60 Hz)",
+        )?;
+        check(
+            (1..=MAX_SUBSTEPS).contains(&s.xpbd_substeps),
+            "solver.xpbd_substeps",
+            s.xpbd_substeps,
+            &format!("must lie in 1..={MAX_SUBSTEPS}"),
+            "set the XPBD substeps per frame, e.g. 20",
+        )?;
         if let Some(sp) = &self.sphere {
             finite3("sphere.center_m", sp.center_m)?;
             positive("sphere.radius_m", sp.radius_m, "give the sphere's radius in metres, e.g. 0.3")?;

@@ -205,7 +205,7 @@ impl Simulation {
     }
     /// Simulated time in s.
     pub fn time_s(&self) -> f64 {
-        self.steps as f64 * self.scene.solver.dt_s
+        self.steps as f64 * self.scene.step_s()
     }
     /// The colliders, each at the start of the coming frame.
     pub fn colliders(&self) -> &[Collider] {
@@ -222,7 +222,7 @@ impl Simulation {
 
     /// Advances one frame (see the module docs).
     pub fn step_frame(&mut self) -> Result<(), SolverError> {
-        let end_s = (self.steps + self.scene.substeps() as u64) as f64 * self.scene.solver.dt_s;
+        let end_s = (self.steps + self.scene.substeps() as u64) as f64 * self.scene.step_s();
         let frames: Vec<ColliderFrame> = self.colliders.iter().map(|c| c.frame(end_s)).collect();
         self.backend.step_frame(&frames)?;
         for c in &mut self.colliders {

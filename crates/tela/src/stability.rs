@@ -13,6 +13,13 @@
 //! With the paper's total mass split over `N x N` points, `c/m` grows as `N^2`
 //! and the overdamped mode's real eigenvalue `~ -gamma` sets the limit: RK4 at
 //! dt = 5e-6 becomes unstable near 600 x 600.
+//!
+//! XPBD (docs/physics.md §10) runs the same worst mode through one substep of
+//! its own (drift, position projection with `kappa` softened by the mass
+//! splitting, damping pass with `gamma` softened the same way). The splitting
+//! grows with `h` just enough to keep the substep stable, so no substep is
+//! too long: the estimate is infinite and `limited_by` is `"none"`; what a
+//! long substep costs is stiffness (`XpbdConstants::stiffness_ratio`).
 
 use serde::Serialize;
 
@@ -28,13 +35,21 @@ pub struct StabilityEstimate {
     pub omega_max_rad_s: f64,
     /// Largest damping rate `gamma` in 1/s.
     pub gamma_max_per_s: f64,
-    /// `"damping"` when the worst mode is overdamped, else `"stiffness"`.
+    /// `"damping"` when the worst mode is overdamped, else `"stiffness"`;
+    /// `"none"` when every step is stable (XPBD).
     pub limited_by: &'static str,
 }
 
 impl StabilityEstimate {
     /// What limits the step, in words.
     pub fn reason(&self) -> String {
+        if self.limited_by == "none" {
+            return format!(
+                "stable at every substep: the mass splitting bounds every mode (omega_max = {:.3e} rad/s, \
+                 damping rate c/m = {:.3e} 1/s); a longer substep softens the springs instead",
+                self.omega_max_rad_s, self.gamma_max_per_s
+            );
+        }
         format!(
             "limited by {}: omega_max = {:.3e} rad/s, damping rate c/m = {:.3e} 1/s",
             self.limited_by, self.omega_max_rad_s, self.gamma_max_per_s
@@ -48,6 +63,16 @@ const ITERATIONS: usize = 400;
 /// The stable-step estimate of `scene` with `integrator` (see the module docs).
 pub fn estimate(scene: &Scene, integrator: Integrator) -> StabilityEstimate {
     let (kappa, gamma) = extreme_rates(scene);
+    if integrator == Integrator::Xpbd {
+        let fabric = Fabric::from_scene(scene);
+        let dt_max_s = xpbd_largest_stable_dt(&fabric, kappa, gamma);
+        return StabilityEstimate {
+            dt_max_s,
+            omega_max_rad_s: kappa.sqrt(),
+            gamma_max_per_s: gamma,
+            limited_by: if dt_max_s.is_finite() { "stiffness" } else { "none" },
+        };
+    }
     let dt_max_s = largest_stable_dt(integrator, kappa, gamma);
     StabilityEstimate {
         dt_max_s,
@@ -148,7 +173,38 @@ fn scalar_step(integrator: Integrator, x: f64, v: f64, h: f64, kappa: f64, gamma
             let a0 = acc(x, v);
             (x1, vh + 0.5 * h * acc(x1, vh + 0.5 * h * a0))
         }
+        // Without splitting (the mode's kappa and gamma as given); see `xpbd_step`.
+        Integrator::Xpbd => xpbd_step(x, v, h, kappa, gamma),
     }
+}
+
+/// One XPBD substep on the mode `x'' = -kappa x - gamma x'` whose rates are
+/// already softened by the splitting: drift, project, velocity from the
+/// positions, then the damping pass.
+fn xpbd_step(x: f64, v: f64, h: f64, kappa: f64, gamma: f64) -> (f64, f64) {
+    let predicted = x + h * v;
+    let x1 = predicted - h * h * kappa * predicted;
+    let v1 = (x1 - x) / h;
+    (x1, v1 * (1.0 - h * gamma))
+}
+
+/// The largest stable XPBD substep of `fabric`'s worst mode (infinite when
+/// every substep up to 1000 s is stable).
+fn xpbd_largest_stable_dt(fabric: &Fabric, kappa: f64, gamma: f64) -> f64 {
+    let stable = |h: f64| {
+        let c = crate::xpbd::constants_for(fabric, h);
+        let (k, g) = (kappa * c.stiffness_ratio, gamma * c.damping_ratio);
+        spectral_radius(Integrator::Xpbd, h, k, g) <= 1.0 + 1e-9
+    };
+    let rate = kappa.sqrt().max(gamma).max(1e-9);
+    let mut h = 1e-3 / rate;
+    while stable(h) {
+        h *= 1.05;
+        if h > 1e3 {
+            return f64::INFINITY;
+        }
+    }
+    h / 1.05
 }
 
 /// Spectral radius of the step's 2 x 2 amplification matrix.
@@ -206,6 +262,21 @@ mod tests {
         let g = 1e5;
         let r = largest_stable_dt(Integrator::Rk4, 0.0, g) * g;
         assert!((r - 2.7853).abs() < 1e-3, "{r}");
+        // XPBD's substep without splitting: stable up to h^2 kappa = 4/3 (docs/physics.md §10).
+        let x = largest_stable_dt(Integrator::Xpbd, w * w, 0.0) * w;
+        assert!((x - (4.0f64 / 3.0).sqrt()).abs() < 1e-3, "{x}");
+    }
+
+    #[test]
+    fn xpbd_is_stable_at_every_substep_on_every_grid() {
+        for n in [8, 32, 128, 512] {
+            let mut s = Scene::load("paper-static").unwrap();
+            s.cloth.nx = n;
+            s.cloth.ny = n;
+            s.springs.bend.enabled = true;
+            let e = estimate(&s, Integrator::Xpbd);
+            assert!(e.dt_max_s.is_infinite() && e.limited_by == "none", "{n}: {e:?}");
+        }
     }
 
     #[test]

@@ -26,6 +26,7 @@ mod forces;
 mod integrate;
 mod simd;
 mod soa;
+mod xpbd;
 
 use std::any::Any;
 
@@ -120,6 +121,8 @@ pub struct CpuBackend<T: Real> {
     verlet_accel_valid: bool,
     /// Verlet's positions at the step's start (it moves points before its sweep).
     verlet_prev: Compensated<T>,
+    /// XPBD's constants and scratch (docs/physics.md §10), under that integrator only.
+    xpbd: Option<xpbd::XpbdCpu<T>>,
     /// The colliders of the step being taken.
     step_colliders: Vec<StepCollider>,
     scratch_pos: Vec<[f64; 3]>,
@@ -325,6 +328,9 @@ impl<T: Real> CpuBackend<T> {
             .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
             .collect();
         let zeros = || StageBuffers { lo: Soa::zeros(n), v: Soa::zeros(n) };
+        let inv_mass: Vec<T> = fabric.inv_mass.iter().map(|&m| T::of(m)).collect();
+        let xpbd = (scene.solver.integrator == Integrator::Xpbd)
+            .then(|| xpbd::XpbdCpu::new(&fabric, &families, &inv_mass, scene.step_s()));
         let mut s = Self {
             nx,
             parallel,
@@ -334,7 +340,7 @@ impl<T: Real> CpuBackend<T> {
             block_rows,
             families,
             bands,
-            inv_mass: fabric.inv_mass.iter().map(|&m| T::of(m)).collect(),
+            inv_mass,
             free: fabric.inv_mass.iter().map(|&m| if m > 0.0 { T::one() } else { T::zero() }).collect(),
             gravity: scene.solver.gravity_m_s2.map(T::of),
             dt: T::of(scene.solver.dt_s),
@@ -347,6 +353,7 @@ impl<T: Real> CpuBackend<T> {
             accel: Soa::zeros(n),
             verlet_accel_valid: false,
             verlet_prev: Compensated::from_f64(&fabric.rest_positions),
+            xpbd,
             step_colliders: Vec::new(),
             scratch_pos: Vec::with_capacity(n),
             scratch_vel: Vec::with_capacity(n),
@@ -452,6 +459,7 @@ impl<T: Real> CpuBackend<T> {
                 self.sweep(Update::Euler { dt: self.dt }, true);
             }
             Integrator::Verlet => self.verlet_step(),
+            Integrator::Xpbd => self.xpbd_step(),
         }
     }
 
@@ -520,7 +528,7 @@ impl<T: Real> Backend for CpuBackend<T> {
 
     fn step_frame(&mut self, colliders: &[ColliderFrame]) -> Result<(), SolverError> {
         let substeps = self.scene.substeps();
-        let dt = self.scene.solver.dt_s;
+        let dt = self.scene.step_s();
         // On the pool's threads, which flush subnormals (see `denormals`).
         let pool = self.pool.clone();
         pool.install(|| {
