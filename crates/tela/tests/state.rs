@@ -14,6 +14,9 @@ fn scene(preset: &str, integrator: Integrator) -> Scene {
         s.solver.substeps = 40;
         s.cloth.origin_m[1] = 0.802;
     }
+    // XPBD on the same clock as the others, so that the same frames reach the collider.
+    s.solver.xpbd_frame_s = s.solver.dt_s * s.solver.substeps as f64;
+    s.solver.xpbd_substeps = 4;
     s.validate().expect("valid");
     s
 }
@@ -53,7 +56,7 @@ fn a_state_written_back_continues_bit_for_bit() {
                 let original = continue_run(&mut a, 10);
                 let mut b = Simulation::cpu(&s, precision);
                 b.set_state(&saved).expect("set_state");
-                assert_eq!((b.frame(), b.time_s()), (warm, saved.steps as f64 * s.solver.dt_s));
+                assert_eq!((b.frame(), b.time_s()), (warm, saved.steps as f64 * s.step_s()));
                 let resumed = continue_run(&mut b, 10);
                 let what = format!("{preset}, {}, {}", integrator.name(), precision.name());
                 assert!(in_contact(&mut a), "{what}: the run never reached a collider");
