@@ -3,6 +3,10 @@
 //! warm-up. Each run is one frame of as many steps as fill `--seconds`; the
 //! median of `--runs` is reported with the spread (min and max).
 //!
+//! Under XPBD a run is one frame of that many substeps of the scene's own
+//! substep (`xpbd_frame_s / xpbd_substeps`). Every result gives the simulated
+//! seconds per wall second (`sim_s_per_wall_s`: 1 is real time).
+//!
 //! With `--scene`, a scene with colliders is also timed without them in the
 //! same run, and the difference is reported as the cost of one collider for
 //! one point in one step (`--after-frames` first simulates into contact).
@@ -34,6 +38,8 @@ pub struct BenchResult {
     pub steps_per_s: f64,
     pub steps_per_s_min: f64,
     pub steps_per_s_max: f64,
+    /// Simulated seconds per wall second (median): `steps_per_s * dt_s`.
+    pub sim_s_per_wall_s: f64,
     pub particle_steps_per_s: f64,
     pub spring_evals_per_s: f64,
     /// The scene's name.
@@ -80,18 +86,19 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     }
     let mut results = Vec::new();
     println!(
-        "{:>14} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}",
-        "scene", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s"
+        "{:>14} {:>8} {:>7} {:>13} {:>20} {:>10} {:>17} {:>9}",
+        "scene", "backend", "threads", "steps/s", "(min..max)", "sim s/s", "particle-steps/s", "springs/s"
     );
     let make = |s: &Scene| solver(s, args.backend.into(), args.precision, args.threads);
     let mut add = |label: String, r: BenchResult| {
         println!(
-            "{:>14} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",
+            "{:>14} {:>8} {:>7} {:>13.0} {:>20} {:>10.4} {:>17.3e} {:>9.3e}",
             label,
             r.backend,
             r.threads,
             r.steps_per_s,
             format!("({:.0}..{:.0})", r.steps_per_s_min, r.steps_per_s_max),
+            r.sim_s_per_wall_s,
             r.particle_steps_per_s,
             r.spring_evals_per_s
         );
@@ -163,8 +170,7 @@ pub fn time_scene(
         Ok(())
     };
     // Size a run: time a short probe, then choose the steps that fill --seconds.
-    let mut probe_scene = scene.clone();
-    probe_scene.solver.substeps = 20;
+    let probe_scene = with_steps(scene, 20);
     let mut probe = make(&probe_scene)?;
     from_start(&mut probe)?;
     probe.step_frame()?;
@@ -174,8 +180,7 @@ pub fn time_scene(
     probe.finish()?;
     let per_step = t.elapsed().as_secs_f64() / 20.0;
     let steps = ((args.seconds / per_step) as i64).clamp(1, 1_000_000);
-    let mut timed = scene.clone();
-    timed.solver.substeps = steps;
+    let timed = with_steps(scene, steps);
     let mut solver = make(&timed)?;
     from_start(&mut solver)?;
     solver.step_frame()?; // warm-up
@@ -202,17 +207,30 @@ pub fn time_scene(
         precision: info.precision.name().into(),
         integrator: scene.solver.integrator.name().into(),
         response: info.response.name().into(),
-        dt_s: scene.solver.dt_s,
+        dt_s: scene.step_s(),
         dt_note,
         steps_per_run: steps as u64,
         runs: args.runs,
         steps_per_s: median,
         steps_per_s_min: rates[0],
         steps_per_s_max: rates[rates.len() - 1],
+        sim_s_per_wall_s: median * scene.step_s(),
         particle_steps_per_s: median * fabric.points() as f64,
         spring_evals_per_s: median * (fabric.total_springs() as u64 * scene.solver.integrator.stages() as u64) as f64,
         scene: scene.name.clone(),
         colliders: solver.colliders().len(),
         after_frames: args.after_frames,
     })
+}
+
+/// `scene` with frames of `steps` steps of its own step (XPBD: its substep).
+fn with_steps(scene: &Scene, steps: i64) -> Scene {
+    let mut s = scene.clone();
+    if s.solver.integrator == tela::Integrator::Xpbd {
+        s.solver.xpbd_frame_s = scene.step_s() * steps as f64;
+        s.solver.xpbd_substeps = steps;
+    } else {
+        s.solver.substeps = steps;
+    }
+    s
 }

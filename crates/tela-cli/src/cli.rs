@@ -45,7 +45,7 @@ pub struct SceneArgs {
     #[arg(long, value_name = "reflect|ray-sphere|project")]
     pub method: Option<Response>,
     /// Integrator, overriding the scene's `solver.integrator`.
-    #[arg(long, value_name = "rk4|symplectic-euler|verlet")]
+    #[arg(long, value_name = "rk4|symplectic-euler|verlet|xpbd")]
     pub integrator: Option<Integrator>,
     /// Time step in s, overriding `solver.dt_s`.
     #[arg(long, value_name = "SECONDS")]
@@ -151,7 +151,7 @@ pub struct BenchArgs {
     /// Collision response of every collider (default: ray-sphere for paper-static, the scene's own with --scene).
     #[arg(long, value_name = "reflect|ray-sphere|project")]
     pub method: Option<Response>,
-    #[arg(long, default_value = "rk4", value_name = "rk4|symplectic-euler|verlet")]
+    #[arg(long, default_value = "rk4", value_name = "rk4|symplectic-euler|verlet|xpbd")]
     pub integrator: Integrator,
     #[arg(long, default_value = "f32", value_name = "f32|f64")]
     pub precision: Precision,

@@ -30,7 +30,7 @@ pub fn info(args: InfoArgs) -> Result<(), Failure> {
             })
         })
         .collect();
-    let dt = scene.solver.dt_s;
+    let dt = scene.step_s();
     let stable = dt <= stab.dt_max_s;
     let out = json!({
         "scene": scene.name,
@@ -48,8 +48,8 @@ pub fn info(args: InfoArgs) -> Result<(), Failure> {
         "spacing_m": [fabric.dx, fabric.dy],
         "radius_offset_m": offset,
         "dt_s": dt,
-        "substeps": scene.solver.substeps,
-        "frame_time_s": dt * scene.solver.substeps as f64,
+        "substeps": scene.substeps(),
+        "frame_time_s": scene.frame_s(),
         "integrator": integrator.name(),
         "response": colliders.first().map_or(scene.collision.response, |c| c.contact.response).name(),
         "colliders": listed,
@@ -59,12 +59,31 @@ pub fn info(args: InfoArgs) -> Result<(), Failure> {
             "limited_by": stab.limited_by,
             "omega_max_rad_s": stab.omega_max_rad_s,
             "damping_rate_per_s": stab.gamma_max_per_s,
-            "note": if stable {
+            "note": if stab.limited_by == "none" {
+                stab.reason()
+            } else if stable {
                 format!("dt = {dt:e} s is within the estimate {:.3e} s", stab.dt_max_s)
             } else {
                 format!("dt = {dt:e} s exceeds the estimate {:.3e} s: this scene will blow up; `tela run` refuses it unless --force", stab.dt_max_s)
             },
         },
     });
+    let mut out = out;
+    if integrator == tela::Integrator::Xpbd {
+        let k = tela::xpbd_constants(&scene);
+        out["xpbd"] = json!({
+            "substep_s": k.substep_s,
+            "constraints_per_point": k.constraints_per_point,
+            "position_split": k.position_split,
+            "damping_split": k.damping_split,
+            "stiffness_ratio": k.stiffness_ratio,
+            "damping_ratio": k.damping_ratio,
+            "note": format!(
+                "one Jacobi iteration a substep: springs act with {:.1}% of k and {:.1}% of c (docs/physics.md §10); more substeps bring both to 100%",
+                100.0 * k.stiffness_ratio,
+                100.0 * k.damping_ratio
+            ),
+        });
+    }
     crate::print_json(&out)
 }

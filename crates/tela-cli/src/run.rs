@@ -34,10 +34,10 @@ use crate::{interrupt, io_failure, Failure};
 /// Refuses a scene whose time step exceeds the stability estimate.
 pub fn check_stable(scene: &Scene, origin: &str) -> Result<(), Failure> {
     let est = estimate(scene, scene.solver.integrator);
-    if scene.solver.dt_s > est.dt_max_s {
+    if scene.step_s() > est.dt_max_s {
         return Err(SceneError::Unstable {
             origin: origin.to_string(),
-            dt_s: scene.solver.dt_s,
+            dt_s: scene.step_s(),
             stable_dt_s: est.dt_max_s,
             integrator: scene.solver.integrator.name().to_string(),
             reason: est.reason(),

@@ -21,7 +21,17 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
             Failure::Input(m) | Failure::Run(m) => m,
         })
     });
+    let switch_scene = scene.clone();
+    let integrator_factory: tela_render::IntegratorFactory = Box::new(move |kind, integrator, device| {
+        let precision = if kind == BackendKind::Gpu { Precision::F32 } else { precision };
+        let mut s = switch_scene.clone();
+        s.solver.integrator = integrator;
+        make_solver_on(&s, kind, precision, Some(device)).map_err(|e| match e {
+            Failure::Input(m) | Failure::Run(m) => m,
+        })
+    });
     let mut opts = ViewOptions::new(factory);
+    opts.integrator_factory = Some(integrator_factory);
     opts.title = format!("tela: {}", scene.name);
     opts.backend = args.backend.into();
     opts.size = parse_size(&args.size).map_err(Failure::Input)?;
@@ -36,7 +46,7 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
     let r = tela_render::run_viewer(opts).map_err(|e| Failure::Run(e.to_string()))?;
     eprintln!(
         "{}: {} pictures ({} from the GPU solver's buffer) and {} simulation frames in {:.2} s: {:.1} fps drawn, \
-         {:.1} simulation frames/s ({:.0} steps/s)",
+         {:.1} simulation frames/s ({:.0} steps/s, {:.3}x real time), {:.2} ms a step_frame",
         r.adapter,
         r.frames_drawn,
         r.pictures_from_gpu_buffer,
@@ -44,7 +54,9 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
         r.wall_s,
         r.draw_fps,
         r.sim_frames_per_s,
-        r.sim_frames_per_s * scene.substeps() as f64
+        r.sim_frames_per_s * scene.substeps() as f64,
+        r.sim_frames_per_s * scene.frame_s(),
+        r.mean_step_ms
     );
     Ok(())
 }

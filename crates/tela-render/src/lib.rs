@@ -50,7 +50,7 @@ pub use shapes::ColliderShape;
 pub use snapshot::{scene_bounds, ClothMesh, Snapshot};
 pub use tela_gpu::GpuContext;
 pub use uniforms::{ClothVertex, WGSL_SIZES};
-pub use view::{run as run_viewer, SolverFactory, ViewOptions, ViewReport, KEY_HELP};
+pub use view::{run as run_viewer, IntegratorFactory, SolverFactory, ViewOptions, ViewReport, KEY_HELP};
 
 /// Writes `image` as a PNG, creating the folder it goes in.
 pub fn save_png(image: &image::RgbaImage, path: &std::path::Path) -> Result<(), RenderError> {

@@ -7,9 +7,10 @@
 //!    surface: a GPU solver's positions straight from its position buffer (the
 //!    solver runs on the viewer's device, see [`SolverFactory`]), nothing read
 //!    back; a CPU solver's from `positions()`;
-//! 3. every half second the window title shows the frame, the drawn frame rate,
-//!    the simulation rate (frames/s and simulated time per wall-clock second)
-//!    and the selected collider.
+//! 3. every half second the window title shows the integrator, the frame, the
+//!    drawn frame rate, the simulation's frame time (ms of `step_frame`) and
+//!    rate (frames/s and simulated time per wall-clock second, the real-time
+//!    factor) and the selected collider.
 //!
 //! Keys are listed in [`KEY_HELP`] (printed on `?`). With
 //! [`ViewOptions::frames`] and [`ViewOptions::screenshot`] the viewer runs that
@@ -21,7 +22,7 @@ use std::time::{Duration, Instant};
 
 use glam::{Vec2, Vec3, Vec4Swizzles};
 use image::RgbaImage;
-use tela::{BackendKind, Response, ShapeKind, Simulation};
+use tela::{BackendKind, Integrator, Response, ShapeKind, Simulation};
 use tela_gpu::{GpuBackend, GpuContext};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -49,6 +50,8 @@ tela view: keys and mouse
   n or .              single step: pause and advance one frame
   r                   reset the simulation to frame 0
   b                   switch the solver backend (cpu <-> gpu), restarting at frame 0
+  i                   switch the integrator live (the scene's <-> xpbd; rk4 <-> xpbd
+                      for an xpbd scene), the cloth carried over where it is
   1 2 3 4 5 0         views: front, back, side, top, below, default
   ?  or h             print this help
   q or escape         quit";
@@ -58,12 +61,19 @@ tela view: keys and mouse
 /// user and the current solver kept.
 pub type SolverFactory = Box<dyn FnMut(BackendKind, &GpuContext) -> Result<Simulation, String>>;
 
+/// Makes a solver for a backend with another integrator (key `i`), on the
+/// viewer's device, as [`SolverFactory`] does.
+pub type IntegratorFactory = Box<dyn FnMut(BackendKind, Integrator, &GpuContext) -> Result<Simulation, String>>;
+
 /// What the viewer does. Make it with [`ViewOptions::new`], then change fields.
 pub struct ViewOptions {
     /// Shown first in the window title, e.g. the scene name (default: `"tela"`).
     pub title: String,
     /// Makes the solver at start and on `b`.
     pub factory: SolverFactory,
+    /// Makes the solver on `i` (and on `b` once `i` has switched); `None`:
+    /// `i` says that switching is not offered (default: `None`).
+    pub integrator_factory: Option<IntegratorFactory>,
     /// Backend asked for at start (default: cpu).
     pub backend: BackendKind,
     /// Window size in pixels (default: 1280 x 720).
@@ -90,6 +100,7 @@ impl ViewOptions {
         Self {
             title: "tela".into(),
             factory,
+            integrator_factory: None,
             backend: BackendKind::Cpu,
             size: (1280, 720),
             view: View::Default,
@@ -227,6 +238,8 @@ struct Stats {
     step_time: Duration,
     draw_time: Duration,
     window_start: Option<Instant>,
+    window_step_time: Duration,
+    step_ms: f64,
     window_drawn: u64,
     window_sim: u64,
     fps: f64,
@@ -250,6 +263,10 @@ struct App {
     screenshot_saved: Option<PathBuf>,
     screenshot_from_window: bool,
     adapter: String,
+    /// The first solver's integrator, which `i` switches back to (rk4 if it is xpbd).
+    base_integrator: Option<Integrator>,
+    /// The integrator `i` switched to, if it has.
+    integrator: Option<Integrator>,
 }
 
 #[derive(Clone, Copy)]
@@ -284,6 +301,8 @@ impl App {
             screenshot_saved: None,
             screenshot_from_window: false,
             adapter: String::new(),
+            base_integrator: None,
+            integrator: None,
         }
     }
 
@@ -382,22 +401,32 @@ impl App {
         }
         s.fps = (s.frames_drawn - s.window_drawn) as f64 / dt;
         s.sim_fps = (s.sim_frames - s.window_sim) as f64 / dt;
+        let stepped = s.sim_frames - s.window_sim;
+        if stepped > 0 {
+            s.step_ms = (s.step_time - s.window_step_time).as_secs_f64() * 1e3 / stepped as f64;
+        }
         s.window_start = Some(now);
         s.window_drawn = s.frames_drawn;
         s.window_sim = s.sim_frames;
-        let (fps, sim_fps) = (s.fps, s.sim_fps);
+        s.window_step_time = s.step_time;
+        let (fps, sim_fps, step_ms) = (s.fps, s.sim_fps, s.step_ms);
         let Some(live) = &self.live else { return };
         let info = live.solver.info();
-        let frame_s = live.solver.scene().solver.dt_s * live.solver.scene().substeps() as f64;
+        let scene = live.solver.scene();
         let title = format!(
-            "{} | {} {} | frame {} | {:.1} fps | sim {:.1} frames/s ({:.3}x real time) | {}{}{}",
+            "{} | {} {} | {} {} x {:.3} ms | frame {} | {:.1} fps | sim {:.1} frames/s of {:.2} ms each, {:.2} ms to step ({:.3}x real time) | {}{}{}",
             self.opts.title,
             info.backend,
             info.precision.name(),
+            info.integrator.name(),
+            scene.substeps(),
+            scene.step_s() * 1e3,
             live.solver.frame(),
             fps,
             sim_fps,
-            sim_fps * frame_s,
+            scene.frame_s() * 1e3,
+            step_ms,
+            sim_fps * scene.frame_s(),
             self.selected_label(),
             if self.paused { " | paused" } else { "" },
             self.message.as_deref().map(|m| format!(" | {m}")).unwrap_or_default(),
@@ -551,6 +580,7 @@ impl App {
                 }
                 "m" => self.cycle_response(),
                 "b" => self.switch_backend(),
+                "i" => self.switch_integrator(),
                 "?" | "h" => println!("{KEY_HELP}"),
                 "1" | "2" | "3" | "4" | "5" | "0" => {
                     let view = match c.as_str() {
@@ -587,11 +617,51 @@ impl App {
         });
     }
 
+    /// `i`: the same cloth, colliders and clock on the other integrator.
+    fn switch_integrator(&mut self) {
+        let Some(live) = self.live.as_mut() else { return };
+        let Some(factory) = self.opts.integrator_factory.as_mut() else {
+            self.message = Some("switching the integrator is not offered here".into());
+            return;
+        };
+        let current = live.solver.info().integrator;
+        let base = *self.base_integrator.get_or_insert(current);
+        let next = match (current, base) {
+            (Integrator::Xpbd, Integrator::Xpbd) => Integrator::Rk4,
+            (Integrator::Xpbd, b) => b,
+            _ => Integrator::Xpbd,
+        };
+        let responses: Vec<Response> = live.solver.colliders().iter().map(|c| c.contact.response).collect();
+        let made = factory(live.backend, next, live.gfx.renderer.gpu()).and_then(|mut s| {
+            for (k, r) in responses.into_iter().enumerate() {
+                let _ = s.set_response(k, r);
+            }
+            s.take_over(&mut live.solver).map_err(|e| e.to_string())?;
+            Ok(s)
+        });
+        match made {
+            Ok(s) => {
+                live.solver = s;
+                self.integrator = Some(next);
+                self.message = Some(format!("integrator: {} (the cloth carried over)", next.name()));
+            }
+            Err(e) => {
+                eprintln!("tela view: cannot switch to {}: {e}", next.name());
+                self.message = Some(format!("no {} solver: {e}", next.name()));
+            }
+        }
+    }
+
     fn switch_backend(&mut self) {
         let Some(live) = self.live.as_mut() else { return };
         let next = live.backend.other();
         let responses: Vec<Response> = live.solver.colliders().iter().map(|c| c.contact.response).collect();
-        match (self.opts.factory)(next, live.gfx.renderer.gpu()) {
+        let gpu = live.gfx.renderer.gpu();
+        let made = match (self.integrator, self.opts.integrator_factory.as_mut()) {
+            (Some(i), Some(f)) => f(next, i, gpu),
+            _ => (self.opts.factory)(next, gpu),
+        };
+        match made {
             Ok(mut s) => {
                 for (k, r) in responses.into_iter().enumerate() {
                     let _ = s.set_response(k, r);

@@ -286,6 +286,17 @@ impl Simulation {
         Ok(())
     }
 
+    /// Continues from `from`, a simulation of the same scene on another
+    /// integrator or backend: its cloth (positions and velocities, without
+    /// Verlet's kept acceleration), colliders and frame count; the simulated
+    /// time is kept to within half of this simulation's step.
+    pub fn take_over(&mut self, from: &mut Simulation) -> Result<(), SolverError> {
+        let mut s = from.state()?;
+        s.points.verlet_accel = None;
+        s.steps = (from.time_s() / self.scene.step_s()).round() as u64;
+        self.set_state(&s)
+    }
+
     /// Back to frame 0.
     pub fn reset(&mut self) -> Result<(), SolverError> {
         self.backend.reset()?;
