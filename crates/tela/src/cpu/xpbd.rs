@@ -59,18 +59,28 @@ impl<T: Real> XpbdCpu<T> {
     }
 }
 
-/// The two passes' difference: what a constraint's `dlambda` is made of.
-#[derive(Clone, Copy)]
-enum Pass {
-    Position,
-    Damping,
+super::simd::dispatch! {
+    /// One Jacobi pass at the backend's SIMD level (see `jacobi_pass_body`).
+    #[allow(clippy::too_many_arguments)]
+    fn jacobi_pass<T: Real>(
+        damping: bool,
+        x: &Consts<T>,
+        families: &[FamilyT<T>],
+        nx: usize,
+        hi: [&[T]; 3],
+        lo: [&[T]; 3],
+        v: [[&[T]; 3]; 2],
+        g: &mut Soa<T>,
+        acc: &mut Soa<T>
+    ) => jacobi_pass_body
 }
 
 /// One Jacobi pass: `acc_p = sum over p's constraints of (+-dlambda u)`, the
 /// families in order, each first as `p`'s own (`p` first) then as its partner's.
 #[allow(clippy::too_many_arguments)]
-fn jacobi_pass<T: Real>(
-    pass: Pass,
+#[inline(always)]
+fn jacobi_pass_body<T: Real>(
+    damping: bool,
     x: &Consts<T>,
     families: &[FamilyT<T>],
     nx: usize,
@@ -81,43 +91,21 @@ fn jacobi_pass<T: Real>(
     acc: &mut Soa<T>,
 ) {
     acc.fill_zero();
-    let (coefs, sw) = match pass {
-        Pass::Position => (&x.kh2, &x.swx),
-        Pass::Damping => (&x.ch, &x.swd),
-    };
+    let (coefs, sw) = if damping { (&x.ch, &x.swd) } else { (&x.kh2, &x.swx) };
     for (f, &coef) in families.iter().zip(coefs) {
         let off = f.offset as usize;
         let len = f.cols.len();
         for j in f.rows.clone() {
             let a0 = j * nx + f.cols.start;
             let (ra, rb) = (a0..a0 + len, a0 + off..a0 + off + len);
-            let [hx, hy, hz] = hi.map(|c| (&c[ra.clone()], &c[rb.clone()]));
-            let [lx, ly, lz] = lo.map(|c| (&c[ra.clone()], &c[rb.clone()]));
+            let pos = [hi, lo].map(|part| part.map(|c| (&c[ra.clone()], &c[rb.clone()])));
             let (swa, swb) = (&sw[ra.clone()], &sw[rb.clone()]);
-            let [gx, gy, gz] = g.c.each_mut().map(|c| &mut c[ra.clone()]);
-            let vel = v.map(|part| part.map(|c| (&c[ra.clone()], &c[rb.clone()])));
-            for q in 0..len {
-                let dx = (hx.0[q] - hx.1[q]) + (lx.0[q] - lx.1[q]);
-                let dy = (hy.0[q] - hy.1[q]) + (ly.0[q] - ly.1[q]);
-                let dz = (hz.0[q] - hz.1[q]) + (lz.0[q] - lz.1[q]);
-                // Clamped so that two coinciding points stay finite (as the spring force is).
-                let l = (dx * dx + dy * dy + dz * dz).sqrt().max(T::min_positive_value());
-                let inv = T::one() / l;
-                let (ux, uy, uz) = (dx * inv, dy * inv, dz * inv);
-                let measure = match pass {
-                    Pass::Position => l - f.rest,
-                    Pass::Damping => {
-                        let [[vhx, vhy, vhz], [vlx, vly, vlz]] = vel;
-                        let rx = (vhx.0[q] + vlx.0[q]) - (vhx.1[q] + vlx.1[q]);
-                        let ry = (vhy.0[q] + vly.0[q]) - (vhy.1[q] + vly.1[q]);
-                        let rz = (vhz.0[q] + vlz.0[q]) - (vhz.1[q] + vlz.1[q]);
-                        rx * ux + ry * uy + rz * uz
-                    }
-                };
-                let dl = -(coef * measure) / (T::one() + coef * (swa[q] + swb[q]));
-                gx[q] = ux * dl;
-                gy[q] = uy * dl;
-                gz[q] = uz * dl;
+            let out = g.c.each_mut().map(|c| &mut c[ra.clone()]);
+            if damping {
+                let vel = v.map(|part| part.map(|c| (&c[ra.clone()], &c[rb.clone()])));
+                constraint_row::<T, true>(coef, f.rest, pos, vel, (swa, swb), out);
+            } else {
+                constraint_row::<T, false>(coef, f.rest, pos, pos, (swa, swb), out);
             }
         }
         // Gather: + on the first points, then - on the partners (two loops:
@@ -137,6 +125,48 @@ fn jacobi_pass<T: Real>(
                 }
             }
         }
+    }
+}
+
+/// `(first points' slice, partners' slice)` of each component of hi and lo (or of a velocity's).
+type Pairs<'a, T> = [[(&'a [T], &'a [T]); 3]; 2];
+
+/// `dlambda u` of one row of a family's constraints: from the positions'
+/// lengths (`DAMPING = false`) or the relative velocities along them.
+#[inline(always)]
+fn constraint_row<T: Real, const DAMPING: bool>(
+    coef: T,
+    rest: T,
+    pos: Pairs<'_, T>,
+    vel: Pairs<'_, T>,
+    sw: (&[T], &[T]),
+    out: [&mut [T]; 3],
+) {
+    let [[hx, hy, hz], [lx, ly, lz]] = pos;
+    let [[vhx, vhy, vhz], [vlx, vly, vlz]] = vel;
+    let [gx, gy, gz] = out;
+    let len = gx.len();
+    let (swa, swb) = (&sw.0[..len], &sw.1[..len]);
+    for q in 0..len {
+        let dx = (hx.0[q] - hx.1[q]) + (lx.0[q] - lx.1[q]);
+        let dy = (hy.0[q] - hy.1[q]) + (ly.0[q] - ly.1[q]);
+        let dz = (hz.0[q] - hz.1[q]) + (lz.0[q] - lz.1[q]);
+        // Clamped so that two coinciding points stay finite (as the spring force is).
+        let l = (dx * dx + dy * dy + dz * dz).sqrt().max(T::min_positive_value());
+        let inv = T::one() / l;
+        let (ux, uy, uz) = (dx * inv, dy * inv, dz * inv);
+        let measure = if DAMPING {
+            let rx = (vhx.0[q] + vlx.0[q]) - (vhx.1[q] + vlx.1[q]);
+            let ry = (vhy.0[q] + vly.0[q]) - (vhy.1[q] + vly.1[q]);
+            let rz = (vhz.0[q] + vlz.0[q]) - (vhz.1[q] + vlz.1[q]);
+            rx * ux + ry * uy + rz * uz
+        } else {
+            l - rest
+        };
+        let dl = -(coef * measure) / (T::one() + coef * (swa[q] + swb[q]));
+        gx[q] = ux * dl;
+        gy[q] = uy * dl;
+        gz[q] = uz * dl;
     }
 }
 
@@ -167,7 +197,7 @@ impl<T: Real> CpuBackend<T> {
         // 2. Positions.
         let v = [self.vel.hi.refs(), self.vel.lo.refs()];
         let (g, acc) = (&mut x.g, &mut x.acc);
-        jacobi_pass(Pass::Position, &x.k, &self.families, self.nx, self.pos.hi.refs(), self.pos.lo.refs(), v, g, acc);
+        jacobi_pass(self.simd, false, &x.k, &self.families, self.nx, self.pos.hi.refs(), self.pos.lo.refs(), v, g, acc);
         for d in 0..3 {
             let (ph, pl) = (&mut self.pos.hi.c[d], &mut self.pos.lo.c[d]);
             let (vh, vl) = (&mut self.vel.hi.c[d], &mut self.vel.lo.c[d]);
@@ -185,7 +215,7 @@ impl<T: Real> CpuBackend<T> {
         // 3. Damping.
         let v = [self.vel.hi.refs(), self.vel.lo.refs()];
         let (g, acc) = (&mut x.g, &mut x.acc);
-        jacobi_pass(Pass::Damping, &x.k, &self.families, self.nx, self.pos.hi.refs(), self.pos.lo.refs(), v, g, acc);
+        jacobi_pass(self.simd, true, &x.k, &self.families, self.nx, self.pos.hi.refs(), self.pos.lo.refs(), v, g, acc);
         for d in 0..3 {
             let (vh, vl) = (&mut self.vel.hi.c[d], &mut self.vel.lo.c[d]);
             let ad = &x.acc.c[d];
