@@ -23,6 +23,7 @@ mod faces;
 mod layout;
 mod shaders;
 mod solver;
+mod xpbd;
 
 pub use context::{adapter_report, AdapterReport, GpuContext, LimitsUsed};
 pub use error::GpuError;

@@ -15,6 +15,8 @@ pub const PER_STAGE: &str = include_str!("shaders/per_stage.wgsl");
 pub const FUSED_SMALL_CLOTH: &str = include_str!("shaders/fused_small_cloth.wgsl");
 /// Entry point of the metrics reduction (docs/physics.md §6).
 pub const METRICS: &str = include_str!("shaders/metrics.wgsl");
+/// Entry points of XPBD's substep (docs/physics.md §10).
+pub const XPBD: &str = include_str!("shaders/xpbd.wgsl");
 
 /// Face-aware contact: per-triangle corrections and the per-point gather (docs/physics.md §9).
 pub const FACES: &str = include_str!("shaders/faces.wgsl");
@@ -28,6 +30,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("fused_small_cloth.wgsl", FUSED_SMALL_CLOTH),
     ("metrics.wgsl", METRICS),
     ("faces.wgsl", FACES),
+    ("xpbd.wgsl", XPBD),
 ];
 
 /// The modules the solver compiles, as lists of files.
@@ -36,6 +39,7 @@ pub const SHADER_MODULES: &[(&str, &[&str])] = &[
     ("fused_small_cloth", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "fused_small_cloth.wgsl"]),
     ("metrics", &["cloth.wgsl", "collide.wgsl", "metrics.wgsl"]),
     ("faces", &["cloth.wgsl", "collide.wgsl", "faces.wgsl"]),
+    ("xpbd", &["cloth.wgsl", "collide.wgsl", "xpbd.wgsl"]),
 ];
 
 /// The source of module `name` (one of [`SHADER_MODULES`]).

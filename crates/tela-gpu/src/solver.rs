@@ -89,6 +89,7 @@ struct Pipelines {
     verlet_accumulate_spring_forces: Option<wgpu::ComputePipeline>,
     verlet_kick: Option<wgpu::ComputePipeline>,
     fused: Option<wgpu::ComputePipeline>,
+    xpbd: Option<crate::xpbd::XpbdPipelines>,
     metrics: wgpu::ComputePipeline,
     /// Face contact's passes, compiled on the first frame that needs them.
     faces: Option<FacePipelines>,
@@ -289,6 +290,8 @@ impl GpuBackend {
         // Face contact runs between the substeps, which the fused path does not leave.
         let faces_in_scene = scene.resolved_colliders().iter().any(|(_, c)| c.faces);
         let path = match options.path {
+            // XPBD has per-stage kernels only (xpbd.wgsl).
+            _ if scene.solver.integrator == Integrator::Xpbd => KernelPath::PerStage,
             KernelPath::PerStage => KernelPath::PerStage,
             _ if faces_in_scene => KernelPath::PerStage,
             KernelPath::FusedSmallCloth if limits.fused_supported() => KernelPath::FusedSmallCloth,
@@ -385,6 +388,8 @@ impl GpuBackend {
             Integrator::Rk4 => crate::layout::INTEGRATOR_RK4,
             Integrator::SymplecticEuler => crate::layout::INTEGRATOR_SYMPLECTIC_EULER,
             Integrator::Verlet => crate::layout::INTEGRATOR_VERLET,
+            // Never fused (see `path`).
+            Integrator::Xpbd => crate::layout::INTEGRATOR_RK4,
         });
         let per_stage_needed = path == KernelPath::PerStage;
         let pipelines = Pipelines {
@@ -407,6 +412,12 @@ impl GpuBackend {
             fused: if path == KernelPath::FusedSmallCloth {
                 let fused_module = module("fused_small_cloth")?;
                 Some(pipeline(&fused_module, "fused_small_cloth", &[("INTEGRATOR", fused_code)]))
+            } else {
+                None
+            },
+            xpbd: if integrator == Integrator::Xpbd {
+                let m = module("xpbd")?;
+                Some(crate::xpbd::XpbdPipelines::new(&tela::xpbd_constants(scene), |e, c| pipeline(&m, e, c)))
             } else {
                 None
             },
@@ -434,9 +445,9 @@ impl GpuBackend {
             ny,
             n: n as u32,
             families: fabric.families.len() as u32,
-            dt: scene.solver.dt_s as f32,
-            half_dt: (scene.solver.dt_s as f32) * 0.5,
-            sixth_dt: (scene.solver.dt_s as f32) / 6.0,
+            dt: scene.step_s() as f32,
+            half_dt: (scene.step_s() as f32) * 0.5,
+            sixth_dt: (scene.step_s() as f32) / 6.0,
             substeps,
             gravity: scene.solver.gravity_m_s2.map(|g| g as f32),
             point_mass: fabric.point_mass as f32,
@@ -676,6 +687,11 @@ impl GpuBackend {
                         self.dispatch(pass, drift, s);
                         self.dispatch(pass, forces, s);
                         self.dispatch(pass, kick, s);
+                    }
+                }
+                Integrator::Xpbd => {
+                    for k in p.xpbd.iter().flat_map(|x| x.substep()) {
+                        self.dispatch(pass, k, s);
                     }
                 }
             }
