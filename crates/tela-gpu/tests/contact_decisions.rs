@@ -7,8 +7,9 @@
 //! shows as ~2 |v_n| dt) at heights spread over the fall, each crossing its
 //! threshold at a different step, many within f32's resolution of it. The
 //! GPU must end where f64 ends, far below one step's motion; the same f64 run
-//! with the threshold moved by one f32 ulp ends far from it, which is what
-//! f32 decisions would do.
+//! with the threshold moved by one f32 ulp ends far from it. (The f32
+//! decisions of earlier builds passed this scene too: it guards the
+//! double-float path against regressions, it does not show their difference.)
 
 mod common;
 
