@@ -6,6 +6,10 @@
 //! With `--scene`, a scene with colliders is also timed without them in the
 //! same run, and the difference is reported as the cost of one collider for
 //! one point in one step (`--after-frames` first simulates into contact).
+//!
+//! On the CPU it names the CPU model and the SIMD level (`--simd` forces a
+//! lower one), and gives the spring kernel's flop rate as a fraction of the
+//! level's measured FMA bound (crate::peak) on the solver's threads.
 
 use serde::Serialize;
 use std::time::Instant;
@@ -14,7 +18,8 @@ use tela::estimate_stability as estimate;
 use tela::{Fabric, Scene, Simulation};
 
 use crate::cli::BenchArgs;
-use crate::run::solver;
+use crate::peak::fma_bound;
+use crate::run::{cpu_figures, solver};
 use crate::{io_failure, Failure};
 
 #[derive(Serialize)]
@@ -42,6 +47,25 @@ pub struct BenchResult {
     pub colliders: usize,
     /// Frames simulated before timing.
     pub after_frames: u64,
+    /// The CPU model (CPU backend only).
+    pub cpu: Option<String>,
+    /// The SIMD level of the CPU sweeps.
+    pub simd: Option<tela::SimdLevel>,
+    /// The spring kernel's flop rate (`spring_evals_per_s` x [`FLOP_PER_SPRING`])
+    /// over the level's measured FMA bound on `threads` threads.
+    pub fma_bound_fraction: Option<f64>,
+}
+
+/// Flops of one spring evaluation: the force (eq. 1 with damping: 36, a square
+/// root and a division counted as one each) and its two ends' gather (6).
+pub const FLOP_PER_SPRING: f64 = 42.0;
+
+/// A level's FMA bound, measured once per thread count.
+#[derive(Serialize, Clone, Copy)]
+pub struct FmaBound {
+    pub simd: tela::SimdLevel,
+    pub threads: usize,
+    pub flop_per_s: f64,
 }
 
 /// paper-static at `n x n`, at a stable dt: returns the scene and a note if dt changed.
@@ -79,21 +103,44 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         )));
     }
     let mut results = Vec::new();
+    let mut bounds: Vec<FmaBound> = Vec::new();
     println!(
         "{:>14} {:>8} {:>7} {:>13} {:>20} {:>17} {:>9}",
         "scene", "backend", "threads", "steps/s", "(min..max)", "particle-steps/s", "springs/s"
     );
-    let make = |s: &Scene| solver(s, args.backend.into(), args.precision, args.threads);
-    let mut add = |label: String, r: BenchResult| {
+    let make = |s: &Scene| solver(s, args.backend.into(), args.precision, args.threads, args.simd);
+    let mut add = |label: String, mut r: BenchResult| {
+        if let Some(simd) = r.simd {
+            let bound = match bounds.iter().find(|b| b.simd == simd && b.threads == r.threads) {
+                Some(b) => Some(*b),
+                None => fma_bound(simd, r.threads, std::time::Duration::from_millis(200)).map(|flop_per_s| {
+                    let b = FmaBound { simd, threads: r.threads, flop_per_s };
+                    println!(
+                        "  cpu: {}, simd {simd}: FMA bound {:.1} GFLOP/s on {} threads (f32, measured)",
+                        r.cpu.as_deref().unwrap_or("?"),
+                        flop_per_s * 1e-9,
+                        r.threads
+                    );
+                    bounds.push(b);
+                    b
+                }),
+            };
+            r.fma_bound_fraction = bound.map(|b| r.spring_evals_per_s * FLOP_PER_SPRING / b.flop_per_s);
+        }
         println!(
-            "{:>14} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}",
+            "{:>14} {:>8} {:>7} {:>13.0} {:>20} {:>17.3e} {:>9.3e}{}",
             label,
             r.backend,
             r.threads,
             r.steps_per_s,
             format!("({:.0}..{:.0})", r.steps_per_s_min, r.steps_per_s_max),
             r.particle_steps_per_s,
-            r.spring_evals_per_s
+            r.spring_evals_per_s,
+            match (r.simd, r.fma_bound_fraction) {
+                (Some(l), Some(f)) => format!("  {l}, {:.1} % of FMA bound", f * 100.0),
+                (Some(l), None) => format!("  {l}"),
+                _ => String::new(),
+            }
         );
         results.push(r);
     };
@@ -132,7 +179,13 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         }
     }
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&serde_json::json!({ "results": results })).expect("json");
+        let json = serde_json::json!({
+            "cpu": results.iter().find_map(|r| r.cpu.clone()),
+            "flop_per_spring": FLOP_PER_SPRING,
+            "fma_bounds": bounds,
+            "results": results,
+        });
+        let text = serde_json::to_string_pretty(&json).expect("json");
         std::fs::write(path, text).map_err(|e| io_failure(path, e))?;
         println!("wrote {}", path.display());
     }
@@ -194,6 +247,7 @@ pub fn time_scene(
     let median = rates[rates.len() / 2];
     let fabric = Fabric::from_scene(scene);
     let info = solver.info();
+    let cpu = cpu_figures(&solver);
     Ok(BenchResult {
         nx: scene.nx(),
         ny: scene.ny(),
@@ -214,5 +268,8 @@ pub fn time_scene(
         scene: scene.name.clone(),
         colliders: solver.colliders().len(),
         after_frames: args.after_frames,
+        cpu: cpu.as_ref().map(|c| c.0.clone()),
+        simd: cpu.map(|c| c.1),
+        fma_bound_fraction: None,
     })
 }

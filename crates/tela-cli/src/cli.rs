@@ -3,7 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
-use tela::{Integrator, Precision, Response, Scene};
+use tela::{Integrator, Precision, Response, Scene, SimdLevel};
 use tela_render::View;
 
 use crate::backend::Backend;
@@ -90,7 +90,7 @@ pub struct InfoArgs {
 
 /// `tela run SCENE --out DIR`, or `tela run --resume DIR`: the scene and its
 /// overrides are the checkpoint's then, and only --frames, --checkpoint-every,
-/// --threads, --backend and --precision may be given.
+/// --threads, --simd, --backend and --precision may be given.
 #[derive(Args)]
 #[command(mut_arg("scene", |a| a.required(false).required_unless_present("resume").default_value("").hide_default_value(true)))]
 #[command(mut_arg("method", |a| a.conflicts_with("resume")))]
@@ -134,6 +134,10 @@ pub struct RunArgs {
     /// CPU worker threads (default: one per core, or TELA_THREADS); any count gives the same bits.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// SIMD level of the CPU sweeps (default: the widest this CPU runs, or TELA_SIMD); every level
+    /// gives the same bits.
+    #[arg(long, value_name = "sse2|avx2|avx512|neon")]
+    pub simd: Option<SimdLevel>,
 }
 
 #[derive(Args)]
@@ -161,6 +165,10 @@ pub struct BenchArgs {
     /// CPU worker threads (default: one per core, or TELA_THREADS); any count gives the same bits.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// SIMD level of the CPU sweeps (default: the widest this CPU runs, or TELA_SIMD); every level
+    /// gives the same bits.
+    #[arg(long, value_name = "sse2|avx2|avx512|neon")]
+    pub simd: Option<SimdLevel>,
     /// Timed runs per size (the median is reported).
     #[arg(long, default_value_t = 7)]
     pub runs: usize,

@@ -6,6 +6,7 @@ mod cli;
 mod info;
 mod interrupt;
 mod paper;
+mod peak;
 mod render;
 mod run;
 mod view;

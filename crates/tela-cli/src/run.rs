@@ -24,7 +24,7 @@ use tela::estimate_stability as estimate;
 use tela::write_obj;
 use tela::{
     BackendKind, Checkpoint, CheckpointSettings, ContactFigures, CpuOptions, FrameMetrics, Precision, Scene,
-    SceneError, Simulation, SolverError, CHECKPOINT_FILE,
+    SceneError, SimdLevel, Simulation, SolverError, CHECKPOINT_FILE,
 };
 
 use crate::backend::make_solver;
@@ -57,26 +57,49 @@ pub fn progress(frames: u64) -> ProgressBar {
     bar
 }
 
-/// The simulation of `scene` on `backend`; on the CPU with `threads` workers if given.
+/// The simulation of `scene` on `backend`; on the CPU with `threads` workers
+/// and at SIMD level `simd` if given.
 pub fn solver(
     scene: &Scene,
     backend: BackendKind,
     precision: Precision,
     threads: Option<usize>,
+    simd: Option<SimdLevel>,
 ) -> Result<Simulation, Failure> {
-    match (backend, threads) {
-        (_, Some(0)) => Err(Failure::Input("--threads 0: give a positive thread count, e.g. --threads 2".into())),
-        (BackendKind::Gpu, Some(_)) => Err(Failure::Input(
+    match (backend, threads, simd) {
+        (_, Some(0), _) => Err(Failure::Input("--threads 0: give a positive thread count, e.g. --threads 2".into())),
+        (BackendKind::Gpu, Some(_), _) => Err(Failure::Input(
             "--threads sets the CPU backend's worker threads; the GPU backend has none\n  fix: drop --threads, or \
              use --backend cpu"
                 .into(),
         )),
-        (BackendKind::Cpu, Some(threads)) => {
-            let options = CpuOptions { threads, ..CpuOptions::default() };
+        (BackendKind::Gpu, _, Some(_)) => Err(Failure::Input(
+            "--simd sets the CPU backend's vector instructions; the GPU backend has none\n  fix: drop --simd, or use \
+             --backend cpu"
+                .into(),
+        )),
+        (BackendKind::Cpu, None, None) | (BackendKind::Gpu, ..) => make_solver(scene, backend, precision),
+        (BackendKind::Cpu, threads, simd) => {
+            let default = CpuOptions::default();
+            let simd = match simd {
+                Some(level) => SimdLevel::choose(Some(level)).map_err(|e| Failure::Input(format!("--simd: {e}")))?,
+                None => default.simd,
+            };
+            let options = CpuOptions { threads: threads.unwrap_or(default.threads), simd, ..default };
             Ok(Simulation::new(scene, tela::cpu_backend_with(scene, precision, options)))
         }
-        (_, None) => make_solver(scene, backend, precision),
     }
+}
+
+/// The CPU model and the SIMD level of a run's solver, for run.json and
+/// `tela bench` (none on the GPU).
+pub fn cpu_figures(sim: &Simulation) -> Option<(String, SimdLevel)> {
+    let any = sim.backend().as_any();
+    let simd = any
+        .downcast_ref::<tela::CpuBackend<f32>>()
+        .map(|b| b.simd())
+        .or_else(|| any.downcast_ref::<tela::CpuBackend<f64>>().map(|b| b.simd()))?;
+    Some((tela::cpu_name(), simd))
 }
 
 /// f64 fields as their bits: a JSON number need not parse back to the same float.
@@ -174,7 +197,7 @@ fn start(args: &RunArgs) -> Result<Job, Failure> {
     }
     let backend = args.backend.map_or(BackendKind::Cpu, BackendKind::from);
     let precision = args.precision.unwrap_or_default();
-    let sim = solver(&scene, backend, precision, args.threads)?;
+    let sim = solver(&scene, backend, precision, args.threads, args.simd)?;
     // A checkpoint of an earlier run here would no longer match metrics.csv.
     let stale = out.join(CHECKPOINT_FILE);
     if stale.exists() {
@@ -239,7 +262,7 @@ fn resume(dir: &Path, args: &RunArgs) -> Result<Job, Failure> {
     }
     // Thread counts never change the bits; a GPU has none to set.
     let threads = args.threads.or(record.threads.filter(|_| backend == BackendKind::Cpu));
-    let mut sim = solver(&ck.scene, backend, precision, threads)?;
+    let mut sim = solver(&ck.scene, backend, precision, threads, args.simd)?;
     sim.set_state(&ck.state)?;
     let csv_path = out.join("metrics.csv");
     cut_csv(&csv_path, at)?;
@@ -360,6 +383,7 @@ fn execute(job: Job) -> Result<(), Failure> {
         "scene": &scene,
         "solver": sim.info(),
         "threads_requested": record.threads,
+        "cpu": cpu_figures(&sim).map(|(model, simd)| json!({ "model": model, "simd": simd })),
         "frames_requested": frames,
         "frames_completed": done,
         "outcome": status,

@@ -103,6 +103,23 @@ fn paper_static_at_200_frames_matches_its_golden_digests() {
         assert!(o.status.success(), "{}", stderr(&o));
         got.push(format!("paper-static {precision} 200 {}", digest(&out)));
     }
+    // SSE2, the level the digests were first taken at, forced: the same bits at every level.
+    for precision in ["f32", "f64"] {
+        let out = dir.join(format!("{precision}-sse2"));
+        let args = ["run", "paper-static", "--frames", "200", "--precision", precision, "--simd", "sse2"];
+        let o = tela(&[&args[..], &["--out", s(&out)]].concat());
+        if o.status.code() == Some(2) && stderr(&o).contains("does not run SIMD level sse2") {
+            continue; // not an x86-64 CPU
+        }
+        assert!(o.status.success(), "{}", stderr(&o));
+        let run: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        assert_eq!(run["cpu"]["simd"], "sse2", "run.json names the level it ran");
+        assert!(run["cpu"]["model"].as_str().is_some_and(|m| !m.is_empty()), "run.json names the CPU");
+        let sse2 = format!("paper-static {precision} 200 {}", digest(&out));
+        let default = got.iter().find(|g| g.starts_with(&format!("paper-static {precision} "))).unwrap();
+        assert_eq!(&sse2, default, "--simd sse2 gives the bits of the default level");
+    }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);
     if std::env::var_os("TELA_UPDATE_REFERENCE").is_some_and(|v| v == "1") {
         std::fs::write(&path, format!("{GOLDEN_HEADER}{}\n", got.join("\n"))).unwrap();
@@ -135,5 +152,27 @@ fn bench_takes_a_thread_count() {
     assert_eq!(v["results"][0]["threads"], 2, "64 x 64 is split into one band per thread");
     let o = tela(&["bench", "--sizes", "8", "--threads", "0"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bench_names_the_cpu_and_its_simd_level_and_refuses_a_missing_one() {
+    let dir = temp_dir("bench-simd");
+    let json = dir.join("bench.json");
+    let (here, missing) = if cfg!(target_arch = "x86_64") { ("sse2", "neon") } else { ("neon", "sse2") };
+    let args = ["bench", "--sizes", "16", "--simd", here, "--runs", "1", "--seconds", "0.02", "--json", s(&json)];
+    let o = tela(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = &v["results"][0];
+    assert_eq!(r["simd"], here, "{r}");
+    assert!(r["cpu"].as_str().is_some_and(|m| !m.is_empty()), "{r}");
+    if here == "sse2" {
+        let f = r["fma_bound_fraction"].as_f64().expect("a fraction of the measured bound");
+        assert!(f > 0.0 && f < 1.0, "the kernel's flop rate is a fraction of the bound: {f}");
+    }
+    let o = tela(&["bench", "--sizes", "8", "--simd", missing]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains(missing) && stderr(&o).contains("fix"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }

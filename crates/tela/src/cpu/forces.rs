@@ -16,9 +16,17 @@
 //! computes them itself (a halo), so bands share nothing they write.
 //!
 //! Spring vectors are `(hi_a - hi_b) + (lo_a - lo_b)`, where `lo` carries the
-//! compensated low part plus the RK4 stage offset (docs/physics.md §3). Within one step
-//! the high parts do not change, so `hi_a - hi_b` is computed once per step
-//! (`difference_high_parts`) and reused by every stage.
+//! compensated low part plus the RK4 stage offset (docs/physics.md §3), and
+//! `hi` is a snapshot of the high parts at the step's start (the last stage
+//! rewrites the state's own while other bands still read it). A spring reads
+//! `hi`, `lo` and `v` at both ends: 9 arrays for all families together, where
+//! a per-family cache of `hi_a - hi_b` made it 15 distinct streams per spring
+//! and 3 x families arrays to build and stream every step; the same
+//! expression in the same order, so the same bits. (A kernel fused per point,
+//! 16 points loading their own state once for every family, measured slower:
+//! the kernel is bound by the square root and the division, which cannot
+//! change without changing bits, and the chunks' edge masks and per-row
+//! dispatch cost more than the loads they saved.)
 
 use std::ops::Range;
 
@@ -52,10 +60,11 @@ impl<T: Real> FamilyT<T> {
     }
 }
 
-/// What a force evaluation reads: the low parts (with stage offset) and stage
-/// velocities of every point. The high parts enter through the cached differences.
+/// What a force evaluation reads: the high parts at the step's start, the low
+/// parts (with stage offset) and the stage velocities of every point.
 #[derive(Clone, Copy)]
 pub struct StageInput<'a, T> {
+    pub hi: [&'a [T]; 3],
     pub lo: [&'a [T]; 3],
     pub v: [&'a [T]; 3],
 }
@@ -72,10 +81,6 @@ pub struct Body<'a, T> {
 /// One band of rows and the scratch only its sweep touches.
 pub struct Band<T> {
     pub rows: Range<usize>,
-    /// First row whose springs the band evaluates (two above `rows`, clamped).
-    halo_start: usize,
-    /// Per family, `hi_a - hi_b` for first points in rows `halo_start..rows.end`.
-    dhi: Vec<Soa<T>>,
     /// Per family, forces of first points in two rows plus one block.
     force: Vec<Soa<T>>,
     /// Accelerations of one block.
@@ -88,40 +93,17 @@ pub struct Band<T> {
 impl<T: Real> Band<T> {
     /// Every scratch array of the band.
     pub fn scratch(&self) -> impl Iterator<Item = &Soa<T>> {
-        self.dhi.iter().chain(&self.force).chain([&self.accel, &self.prev_hi, &self.prev_lo])
+        self.force.iter().chain([&self.accel, &self.prev_hi, &self.prev_lo])
     }
 
     pub fn new(rows: Range<usize>, nx: usize, block_rows: usize, families: usize) -> Self {
-        let halo_start = rows.start.saturating_sub(2);
         let block = block_rows * nx;
         Self {
-            dhi: (0..families).map(|_| Soa::zeros((rows.end - halo_start) * nx)).collect(),
             force: (0..families).map(|_| Soa::zeros((block_rows + 2) * nx)).collect(),
             accel: Soa::zeros(block),
             prev_hi: Soa::zeros(block),
             prev_lo: Soa::zeros(block),
             rows,
-            halo_start,
-        }
-    }
-
-    /// Caches `hi_a - hi_b` for every spring the band evaluates.
-    pub fn difference_high_parts(&mut self, nx: usize, families: &[FamilyT<T>], hi: [&[T]; 3]) {
-        let n = hi[0].len();
-        let base = self.halo_start * nx;
-        for (fam, dhi) in families.iter().zip(&mut self.dhi) {
-            let lo = base;
-            let end = (self.rows.end * nx).min((n as isize - fam.offset).max(0) as usize);
-            if end <= lo {
-                continue;
-            }
-            let (a0, b0, len) = (lo, (lo as isize + fam.offset) as usize, end - lo);
-            for d in 0..3 {
-                let (ha, hb, out) = (&hi[d][a0..a0 + len], &hi[d][b0..b0 + len], &mut dhi.c[d][..len]);
-                for q in 0..len {
-                    out[q] = ha[q] - hb[q];
-                }
-            }
         }
     }
 
@@ -136,12 +118,12 @@ impl<T: Real> Band<T> {
         buf_row: usize,
     ) {
         let n_all = s.lo[0].len() as isize;
-        for ((fam, dhi), force) in families.iter().zip(&self.dhi).zip(&mut self.force) {
+        for (fam, force) in families.iter().zip(&mut self.force) {
             let lo = rows.start * nx;
             let hi = ((rows.end * nx) as isize).min(n_all - fam.offset).max(lo as isize) as usize;
             let out0 = buf_row * nx;
             if hi > lo {
-                spring_run(fam, &s, dhi, lo - self.halo_start * nx, force, out0, lo, hi - lo);
+                spring_run(fam, &s, force, out0, lo, hi - lo);
             }
             // Slots without a spring: row ends and rows whose partner is off the grid.
             for r in rows.clone() {
@@ -197,20 +179,11 @@ impl<T: Real> Band<T> {
 }
 
 /// Forces of `n` springs with first points `a0..a0 + n`.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn spring_run<T: Real>(
-    fam: &FamilyT<T>,
-    s: &StageInput<'_, T>,
-    dhi: &Soa<T>,
-    d0: usize,
-    out: &mut Soa<T>,
-    o0: usize,
-    a0: usize,
-    n: usize,
-) {
+fn spring_run<T: Real>(fam: &FamilyT<T>, s: &StageInput<'_, T>, out: &mut Soa<T>, o0: usize, a0: usize, n: usize) {
     let b0 = (a0 as isize + fam.offset) as usize;
-    let (dhx, dhy, dhz) = (&dhi.c[0][d0..d0 + n], &dhi.c[1][d0..d0 + n], &dhi.c[2][d0..d0 + n]);
+    let (hax, hay, haz) = (&s.hi[0][a0..a0 + n], &s.hi[1][a0..a0 + n], &s.hi[2][a0..a0 + n]);
+    let (hbx, hby, hbz) = (&s.hi[0][b0..b0 + n], &s.hi[1][b0..b0 + n], &s.hi[2][b0..b0 + n]);
     let (lax, lay, laz) = (&s.lo[0][a0..a0 + n], &s.lo[1][a0..a0 + n], &s.lo[2][a0..a0 + n]);
     let (lbx, lby, lbz) = (&s.lo[0][b0..b0 + n], &s.lo[1][b0..b0 + n], &s.lo[2][b0..b0 + n]);
     let (vax, vay, vaz) = (&s.v[0][a0..a0 + n], &s.v[1][a0..a0 + n], &s.v[2][a0..a0 + n]);
@@ -219,9 +192,10 @@ fn spring_run<T: Real>(
     let (fx, fy, fz) = (&mut ox[o0..o0 + n], &mut oy[o0..o0 + n], &mut oz[o0..o0 + n]);
     let (k, c, rest, tiny) = (fam.k, fam.c, fam.rest, T::min_positive_value());
     for q in 0..n {
-        let dx = dhx[q] + (lax[q] - lbx[q]);
-        let dy = dhy[q] + (lay[q] - lby[q]);
-        let dz = dhz[q] + (laz[q] - lbz[q]);
+        // (hi_a - hi_b) + (lo_a - lo_b): the bits the per-step cache of hi_a - hi_b gave.
+        let dx = (hax[q] - hbx[q]) + (lax[q] - lbx[q]);
+        let dy = (hay[q] - hby[q]) + (lay[q] - lby[q]);
+        let dz = (haz[q] - hbz[q]) + (laz[q] - lbz[q]);
         // Clamped so that a pair without a spring that happens to coincide stays finite.
         let len = (dx * dx + dy * dy + dz * dz).sqrt().max(tiny);
         let inv = T::one() / len;

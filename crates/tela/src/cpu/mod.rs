@@ -7,8 +7,8 @@
 //! runs stay bit for bit equal, and the caller's float environment is untouched.
 //!
 //! One step (docs/physics.md §2-5):
-//! 1. `difference_high_parts`: cache `hi_a - hi_b` of every spring (the high
-//!    parts are fixed within a step).
+//! 1. `difference_high_parts`: snapshot the high parts, which every stage's
+//!    springs read as `(hi_a - hi_b) + (lo_a - lo_b)` (fixed within a step).
 //! 2. Integrate: RK4 sweeps four times, each stage reading `x + h k` with the
 //!    offset `h k` in the low part (double-buffered, so bands never race);
 //!    symplectic Euler sweeps once; Verlet drifts, then sweeps once.
@@ -108,6 +108,8 @@ pub struct CpuBackend<T: Real> {
     dt: T,
     pos: Compensated<T>,
     vel: Compensated<T>,
+    /// The high parts of `pos` at the step's start (the last stage rewrites `pos`).
+    hi0: Soa<T>,
     /// Stage input, double-buffered: sweeps read `stage[cur]`, write the other.
     stage: [StageBuffers<T>; 2],
     cur: usize,
@@ -340,6 +342,7 @@ impl<T: Real> CpuBackend<T> {
             dt: T::of(scene.solver.dt_s),
             pos: Compensated::from_f64(&fabric.rest_positions),
             vel: Compensated::from_f64(&vec![[0.0; 3]; n]),
+            hi0: Soa::zeros(n),
             stage: [zeros(), zeros()],
             cur: 0,
             sum_x: Soa::zeros(n),
@@ -357,15 +360,9 @@ impl<T: Real> CpuBackend<T> {
         s
     }
 
-    /// Step 1: the high-part differences, per band.
+    /// Step 1: the high parts at the step's start, which every stage's springs read.
     fn difference_high_parts(&mut self) {
-        let (nx, fams, hi) = (self.nx, &self.families[..], self.pos.hi.refs());
-        if self.parallel {
-            use rayon::prelude::*;
-            self.bands.par_iter_mut().for_each(|b| b.difference_high_parts(nx, fams, hi));
-        } else {
-            self.bands.iter_mut().for_each(|b| b.difference_high_parts(nx, fams, hi));
-        }
+        self.hi0.copy_from(&self.pos.hi);
     }
 
     /// One force evaluation over the whole cloth, `update` applied per block.
@@ -387,7 +384,7 @@ impl<T: Real> CpuBackend<T> {
             nx: self.nx,
             block_rows: self.block_rows,
             families: &self.families,
-            input: StageInput { lo: cur.lo.refs(), v: cur.v.refs() },
+            input: StageInput { hi: self.hi0.refs(), lo: cur.lo.refs(), v: cur.v.refs() },
             body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
             update,
             colliders: if collide { &self.step_colliders } else { &[] },
@@ -453,6 +450,11 @@ impl<T: Real> CpuBackend<T> {
             }
             Integrator::Verlet => self.verlet_step(),
         }
+    }
+
+    /// The SIMD level the sweeps run at.
+    pub fn simd(&self) -> SimdLevel {
+        self.simd
     }
 
     /// Runs `phase` alone over the whole cloth on the calling thread (its bands
