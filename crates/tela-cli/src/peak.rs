@@ -3,8 +3,9 @@
 //! uncertain. Each thread runs 12 independent chains `x = x a + b` of f32
 //! vectors at the SIMD level (FMA on avx2 and avx512; on sse2 a multiply and
 //! an add, as the level has no FMA), enough chains to hide the latency on
-//! both FMA ports, for a fixed time; the bound is the flops of all threads
-//! together (2 per lane per FMA).
+//! both FMA ports, in short batches for a fixed time; each thread's rate is
+//! that of its fastest batch (a batch the shared machine did not interrupt),
+//! and the bound is the flops of all threads together (2 per lane per FMA).
 
 use std::time::{Duration, Instant};
 
@@ -12,31 +13,28 @@ use tela::SimdLevel;
 
 /// Independent chains per thread: latency 4 x 2 ports, with margin.
 const CHAINS: usize = 12;
-/// Iterations between clock reads.
-const BATCH: u64 = 100_000;
+/// Iterations of one timed batch (about 0.1 ms).
+const BATCH: u64 = 20_000;
 
 /// Measured f32 flop/s of `threads` threads at `level` for about `time`
 /// (None where this build has no kernel for the level).
 pub fn fma_bound(level: SimdLevel, threads: usize, time: Duration) -> Option<f64> {
     let per_iter = flops_per_iteration(level)?;
-    let counts: Vec<u64> = std::thread::scope(|s| {
+    let rates: Vec<f64> = std::thread::scope(|s| {
         let run = || {
             let t = Instant::now();
-            let mut iters = 0u64;
+            let mut best = 0.0f64;
             while t.elapsed() < time {
+                let b = Instant::now();
                 chains(level, BATCH);
-                iters += BATCH;
+                best = best.max(BATCH as f64 / b.elapsed().as_secs_f64().max(1e-9));
             }
-            (iters, t.elapsed())
+            best
         };
         let handles: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(run)).collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("peak thread"))
-            .map(|(i, t)| i * 1_000_000 / t.as_micros().max(1) as u64)
-            .collect()
+        handles.into_iter().map(|h| h.join().expect("peak thread")).collect()
     });
-    Some(counts.iter().sum::<u64>() as f64 * per_iter)
+    Some(rates.iter().sum::<f64>() * per_iter)
 }
 
 fn flops_per_iteration(level: SimdLevel) -> Option<f64> {
