@@ -222,3 +222,66 @@ fn sphere_field_agrees_with_cpu_f64() {
     let every: Vec<usize> = (0..64).collect();
     agree_preset("sphere-field", &scene, 15, &every, KernelPath::PerStage);
 }
+
+/// Face contact (`faces = true`, docs/physics.md §9), the same scheme on both
+/// backends: a 3 x 3 cloth (0.2 m) falls onto a sphere of radius 6 cm centred
+/// 5 cm below its middle point, off-centre so that no symmetry hides a wrong
+/// weight or order: the point and face passes lift the middle 1.3 cm in the
+/// first step (four Jacobi iterations, the per-point gather). After two
+/// frames of one step each, the GPU is within `TOL_M` of CPU f64 (measured
+/// 4.0e-8 m; the correction is resolved in f32 coordinates relative to the
+/// sphere, 0.1 m from it). In resting contact the two part: a face resting on
+/// the sphere dips g dt^2 (2.5e-8 m at dt = 5e-5 s) per step, at f32's
+/// resolution of the depth, so the GPU decides some of those contacts
+/// differently (on the paper's sphere with the offset off, 1.6e-5 m from CPU
+/// f64 after 10 frames, where CPU f32, which decides in f64, is 6e-9 m).
+#[test]
+fn faces_push_a_cell_out_of_a_sphere_as_the_cpu_does() {
+    let text = r#"
+        [cloth]
+        nx = 3
+        ny = 3
+        width_m = 0.2
+        height_m = 0.2
+        mass_kg = 0.01
+        origin_m = [-0.1, 0.0, -0.1]
+        [springs.structural]
+        enabled = true
+        k_n_per_m = 50.0
+        c_ns_per_m = 0.01
+        [springs.shear]
+        enabled = true
+        k_n_per_m = 20.0
+        c_ns_per_m = 0.01
+        [solver]
+        dt_s = 1e-3
+        substeps = 1
+    "#;
+    let scene = Scene::parse(text, "cell", "cell").expect("scene");
+    let c = [0.02, -0.05, 0.01];
+    let sphere = tela::ColliderFrame {
+        kind: tela::ShapeKind::Sphere,
+        shape: tela::Shape::Sphere { radius: 0.06 },
+        contact: tela::ContactModel {
+            response: Response::Project,
+            offset: 0.0,
+            restitution: 0.0,
+            friction: 0.0,
+            faces: true,
+        },
+        start: tela::Pose { translation: c, ..Default::default() },
+        end: tela::Pose { translation: c, ..Default::default() },
+    };
+    let mut g = gpu_backend(&scene, KernelPath::Auto);
+    let mut cpu = tela::cpu_backend(&scene, tela::Precision::F64);
+    for _ in 0..2 {
+        tela::Backend::step_frame(&mut g, &[sphere]).expect("gpu frame");
+        cpu.step_frame(&[sphere]).expect("cpu frame");
+    }
+    let (pg, pc) = (tela::Backend::positions(&mut g).expect("gpu"), cpu.positions().expect("cpu"));
+    let rise = pc[4][1];
+    assert!(rise > 5e-3, "the middle point should be carried out of the sphere (it is at y = {rise})");
+    let d = max_distance(&pg, &pc);
+    println!("faces on a cell: GPU {d:.3e} m from CPU f64 (middle point lifted {rise:.4} m)");
+    assert!(d < TOL_M, "faces: GPU {d:e} m from CPU f64 (tolerance {TOL_M:e} m)");
+}
