@@ -183,6 +183,9 @@ pub struct FacePass {
     disp: Vec<f64>,
     corr: Vec<Correction>,
     moved: Vec<bool>,
+    /// Moved in the iteration before, and in this one.
+    moved_before: Vec<bool>,
+    moved_now: Vec<bool>,
     normal: Vec<DVec3>,
     /// The current collider's candidate triangles and their vertices.
     cand: Vec<u32>,
@@ -226,6 +229,8 @@ impl FacePass {
             disp: vec![0.0; n],
             corr: vec![Correction::default(); m],
             moved: vec![false; n],
+            moved_before: vec![false; n],
+            moved_now: vec![false; n],
             normal: vec![DVec3::ZERO; n],
             cand: Vec::with_capacity(m),
             cand_vertices: Vec::with_capacity(n),
@@ -301,22 +306,24 @@ impl FacePass {
             self.sdf[i] = shape.sdf(self.p[i]);
             self.disp[i] = (self.p[i] - self.a[i]).length();
             self.moved[i] = false;
+            self.moved_now[i] = false;
         }
         let mut moved = 0;
         for it in 0..FACE_ITERATIONS {
-            // Step 2, every candidate from the same positions.
+            for &i in &self.cand_vertices {
+                self.moved_before[i as usize] = std::mem::take(&mut self.moved_now[i as usize]);
+            }
+            // Step 2, every candidate from the same positions. After the first
+            // iteration a triangle none of whose vertices moved has the inputs it
+            // had, so again no correction (one with a correction moves a free
+            // vertex): it is skipped, with the same result.
             let mut any = false;
             for &t in &self.cand {
-                let c = correction(
-                    &shape,
-                    self.topo.triangles[t as usize],
-                    it == 0,
-                    &self.a,
-                    &self.p,
-                    &self.sdf,
-                    &self.disp,
-                    w,
-                );
+                let tri = self.topo.triangles[t as usize];
+                if it > 0 && !tri.iter().any(|&i| self.moved_before[i as usize]) {
+                    continue;
+                }
+                let c = correction(&shape, tri, it == 0, &self.a, &self.p, &self.sdf, &self.disp, w);
                 any |= c.on;
                 self.corr[t as usize] = c;
             }
@@ -343,6 +350,7 @@ impl FacePass {
                     self.p[i] += d;
                     self.sdf[i] = shape.sdf(self.p[i]);
                     self.normal[i] = n;
+                    self.moved_now[i] = true;
                     if !self.moved[i] {
                         self.moved[i] = true;
                         moved += 1;
