@@ -386,7 +386,7 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     closest_point_on_triangle_weights(p, a, b, c).0
 }
 
-/// [`closest_point_on_triangle`] and its barycentric weights `[w_a, w_b, w_c]`.
+/// `closest_point_on_triangle` and its barycentric weights `[w_a, w_b, w_c]`.
 pub fn closest_point_on_triangle_weights(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, [f64; 3]) {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
