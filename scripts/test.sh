@@ -11,3 +11,5 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 # Every public item documented (#![warn(missing_docs)] in each library), no broken doc links.
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --lib
 cargo test --workspace --release
+# The web page: built to wasm, run in headless Chromium on SwiftShader, compared with the native GPU solver.
+bash scripts/web.sh test

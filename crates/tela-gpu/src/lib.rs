@@ -12,6 +12,8 @@
 //!   `ceil(nx/16) x ceil(ny/16)` of them, one dispatch per phase) and fused
 //!   small-cloth (one workgroup, barriers between phases, many substeps per
 //!   dispatch); see [`KernelPath`].
+//! - On the web, where nothing may block, [`Readback`] reads the metrics and
+//!   positions back asynchronously.
 //! - [`adapter_report`] describes the device; without one, [`GpuError::NoAdapter`]
 //!   says how to get one.
 
@@ -31,4 +33,6 @@ pub use layout::{
     SHAPE_PLANE, SHAPE_SPHERE,
 };
 pub use shaders::{shader_source, SHADER_FILES, SHADER_MODULES};
-pub use solver::{GpuBackend, GpuOptions, KernelPath, FUSED_MAX_POINTS, FUSED_POINT_STEPS_PER_DISPATCH, GROUP};
+pub use solver::{
+    GpuBackend, GpuOptions, KernelPath, Readback, FUSED_MAX_POINTS, FUSED_POINT_STEPS_PER_DISPATCH, GROUP,
+};

@@ -29,6 +29,9 @@ use crate::layout::{
 };
 use crate::shaders::shader_source;
 
+mod readback;
+pub use readback::Readback;
+
 /// Cloths up to this many points take the fused path when [`KernelPath::Auto`]
 /// chooses (16 points per invocation of the single workgroup).
 pub const FUSED_MAX_POINTS: usize = 4096;
@@ -231,6 +234,16 @@ impl GpuBackend {
 
     /// Builds the backend on `ctx`'s device (injected, as in wgpu's examples).
     pub fn with_context(scene: &Scene, ctx: GpuContext, options: GpuOptions) -> Result<GpuBackend, GpuError> {
+        pollster::block_on(Self::with_context_async(scene, ctx, options))
+    }
+
+    /// [`GpuBackend::with_context`], awaitable: on the web the device answers
+    /// its error scopes only once the browser's event loop runs.
+    pub async fn with_context_async(
+        scene: &Scene,
+        ctx: GpuContext,
+        options: GpuOptions,
+    ) -> Result<GpuBackend, GpuError> {
         let fabric = Fabric::from_scene(scene);
         let n = fabric.points();
         let (nx, ny) = (fabric.nx as u32, fabric.ny as u32);
@@ -400,7 +413,7 @@ impl GpuBackend {
             },
             metrics: pipeline(&metrics_module, "metrics_reduce", &[]),
         };
-        if let Some(e) = pollster::block_on(oom.pop()) {
+        if let Some(e) = oom.pop().await {
             return Err(GpuError::TooLarge {
                 what: "buffers",
                 needed: work_bytes + 4 * point_bytes,
@@ -408,7 +421,7 @@ impl GpuBackend {
                 adapter: format!("{} (out of memory: {e})", ctx.info.name),
             });
         }
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = scope.pop().await {
             return Err(GpuError::Setup { what: "buffers, shaders or pipelines".into(), message: e.to_string() });
         }
 
@@ -622,15 +635,81 @@ impl GpuBackend {
     /// Reads region `hi.1` of `hi.0` and region `lo.1` of `lo.0` (n points
     /// each) and sums them in f64.
     fn read_pairs(&self, hi: (&wgpu::Buffer, u64), lo: (&wgpu::Buffer, u64)) -> Result<Vec<[f64; 3]>, SolverError> {
-        let n = self.fabric.points();
-        let bytes = n as u64 * POINT_BYTES;
+        let (encoder, bytes) = self.encode_pairs(hi, lo);
+        let raw = self.submit_and_map(encoder, bytes)?;
+        Ok(sum_pairs(&raw, self.fabric.points()))
+    }
+
+    /// Copies the two regions of [`GpuBackend::read_pairs`] into the readback
+    /// buffer; returns the encoder and the bytes copied.
+    fn encode_pairs(&self, hi: (&wgpu::Buffer, u64), lo: (&wgpu::Buffer, u64)) -> (wgpu::CommandEncoder, u64) {
+        let bytes = self.fabric.points() as u64 * POINT_BYTES;
         let mut encoder = self.encoder();
         encoder.copy_buffer_to_buffer(hi.0, hi.1 * bytes, &self.buffers.readback, 0, bytes);
         encoder.copy_buffer_to_buffer(lo.0, lo.1 * bytes, &self.buffers.readback, bytes, bytes);
-        let raw = self.submit_and_map(encoder, 2 * bytes)?;
-        let f: &[f32] = bytemuck::cast_slice(&raw);
-        Ok((0..n).map(|p| std::array::from_fn(|d| f[4 * p + d] as f64 + f[4 * (n + p) + d] as f64)).collect())
+        (encoder, 2 * bytes)
     }
+
+    /// Runs the metrics reduction against `colliders` and copies its partials
+    /// into the readback buffer; returns the encoder and the bytes copied.
+    fn encode_metrics(&mut self, colliders: &[ColliderAt]) -> (wgpu::CommandEncoder, u64) {
+        let records: Vec<ColliderRecord> = colliders.iter().map(ColliderRecord::of_place).collect();
+        self.write_colliders(&records);
+        let layers = 1 + colliders.len() as u32;
+        let mut encoder = self.encoder();
+        {
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("metrics"), timestamp_writes: None });
+            pass.set_pipeline(&self.pipelines.metrics);
+            pass.set_bind_group(0, &self.bind_group, &[0]);
+            pass.dispatch_workgroups(self.groups.0, self.groups.1, layers);
+        }
+        let bytes = (layers as usize * self.workgroups() * std::mem::size_of::<MetricsPartial>()) as u64;
+        encoder.copy_buffer_to_buffer(&self.buffers.partials, 0, &self.buffers.readback, 0, bytes);
+        (encoder, bytes)
+    }
+
+    /// Workgroups of one per-point dispatch (one metrics layer).
+    fn workgroups(&self) -> usize {
+        (self.groups.0 * self.groups.1) as usize
+    }
+}
+
+/// `n` points of `hi` then `n` of `lo` (vec4 each), summed in f64.
+fn sum_pairs(raw: &[u8], n: usize) -> Vec<[f64; 3]> {
+    let f: &[f32] = bytemuck::cast_slice(raw);
+    (0..n).map(|p| std::array::from_fn(|d| f[4 * p + d] as f64 + f[4 * (n + p) + d] as f64)).collect()
+}
+
+/// The frame's figures from the reduction's partials: one layer of
+/// `workgroups` records for the cloth, then one per collider.
+fn metrics_from_partials(raw: &[u8], workgroups: usize) -> FrameMetrics {
+    let parts: &[MetricsPartial] = bytemuck::cast_slice(raw);
+    let mut m = FrameMetrics { max_strain: f64::NEG_INFINITY, ..Default::default() };
+    let mut non_finite = 0u64;
+    let mut elastic = 0.0;
+    let mut gravitational = 0.0;
+    for q in &parts[..workgroups] {
+        m.kinetic_j += q.kinetic as f64;
+        gravitational += q.gravitational as f64;
+        elastic += q.elastic as f64;
+        m.max_strain = m.max_strain.max(q.max_strain as f64);
+        non_finite += q.non_finite as u64;
+    }
+    let per_collider = parts[workgroups..]
+        .chunks(workgroups)
+        .map(|layer| {
+            layer.iter().fold(ContactFigures::default(), |c, q| ContactFigures {
+                max_point_depth_m: c.max_point_depth_m.max(q.max_point_depth as f64),
+                max_face_depth_m: c.max_face_depth_m.max(q.max_face_depth as f64),
+                points_inside: c.points_inside + q.points_inside as u64,
+            })
+        })
+        .collect();
+    m.set_contacts(per_collider);
+    m.potential_j = gravitational + elastic;
+    m.finite = non_finite == 0;
+    m
 }
 
 fn record(failure: &Mutex<Option<String>>, message: String) {
@@ -759,47 +838,9 @@ impl Backend for GpuBackend {
     }
 
     fn metrics(&mut self, colliders: &[ColliderAt]) -> Result<FrameMetrics, SolverError> {
-        let records: Vec<ColliderRecord> = colliders.iter().map(ColliderRecord::of_place).collect();
-        self.write_colliders(&records);
-        let layers = 1 + colliders.len() as u32;
-        let mut encoder = self.encoder();
-        {
-            let mut pass = encoder
-                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("metrics"), timestamp_writes: None });
-            pass.set_pipeline(&self.pipelines.metrics);
-            pass.set_bind_group(0, &self.bind_group, &[0]);
-            pass.dispatch_workgroups(self.groups.0, self.groups.1, layers);
-        }
-        let workgroups = (self.groups.0 * self.groups.1) as usize;
-        let bytes = (layers as usize * workgroups * std::mem::size_of::<MetricsPartial>()) as u64;
-        encoder.copy_buffer_to_buffer(&self.buffers.partials, 0, &self.buffers.readback, 0, bytes);
+        let (encoder, bytes) = self.encode_metrics(colliders);
         let raw = self.submit_and_map(encoder, bytes)?;
-        let parts: &[MetricsPartial] = bytemuck::cast_slice(&raw);
-        let mut m = FrameMetrics { max_strain: f64::NEG_INFINITY, ..Default::default() };
-        let mut non_finite = 0u64;
-        let mut elastic = 0.0;
-        let mut gravitational = 0.0;
-        for q in &parts[..workgroups] {
-            m.kinetic_j += q.kinetic as f64;
-            gravitational += q.gravitational as f64;
-            elastic += q.elastic as f64;
-            m.max_strain = m.max_strain.max(q.max_strain as f64);
-            non_finite += q.non_finite as u64;
-        }
-        let per_collider = parts[workgroups..]
-            .chunks(workgroups)
-            .map(|layer| {
-                layer.iter().fold(ContactFigures::default(), |c, q| ContactFigures {
-                    max_point_depth_m: c.max_point_depth_m.max(q.max_point_depth as f64),
-                    max_face_depth_m: c.max_face_depth_m.max(q.max_face_depth as f64),
-                    points_inside: c.points_inside + q.points_inside as u64,
-                })
-            })
-            .collect();
-        m.set_contacts(per_collider);
-        m.potential_j = gravitational + elastic;
-        m.finite = non_finite == 0;
-        Ok(m)
+        Ok(metrics_from_partials(&raw, self.workgroups()))
     }
 
     fn positions(&mut self) -> Result<Vec<[f64; 3]>, SolverError> {

@@ -10,7 +10,7 @@
 //!   solver's device and draw the solver's buffers in place.
 //! - [`render_frames`] simulates a solver up to chosen frames, once, and draws them;
 //!   [`compose_side_by_side`] lays pictures out with labels, like the paper's tables.
-//! - [`run_viewer`] opens a window with an orbit camera and live controls
+//! - [`run_viewer`] (feature `viewer`, on by default; off for the web) opens a window with an orbit camera and live controls
 //!   ([`KEY_HELP`]); `frames` + `screenshot` make it testable.
 //!
 //! Shaders live in `src/shaders/*.wgsl` ([`shaders`]); every uniform and
@@ -37,6 +37,7 @@ mod scenery;
 mod shapes;
 mod snapshot;
 mod uniforms;
+#[cfg(feature = "viewer")]
 mod view;
 
 pub use camera::{Bounds, Camera, View, DEFAULT_FOV_Y_DEG};
@@ -50,6 +51,7 @@ pub use shapes::ColliderShape;
 pub use snapshot::{scene_bounds, ClothMesh, Snapshot};
 pub use tela_gpu::GpuContext;
 pub use uniforms::{ClothVertex, WGSL_SIZES};
+#[cfg(feature = "viewer")]
 pub use view::{run as run_viewer, SolverFactory, ViewOptions, ViewReport, KEY_HELP};
 
 /// Writes `image` as a PNG, creating the folder it goes in.
