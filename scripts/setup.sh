@@ -6,9 +6,11 @@
 set -euo pipefail
 
 need=()
-for pkg in mesa-vulkan-drivers xvfb xauth libvulkan1 libx11-6 libxkbcommon-x11-0 chromium nodejs npm; do
+for pkg in mesa-vulkan-drivers xvfb xauth libvulkan1 libx11-6 libxkbcommon-x11-0 chromium; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
 done
+# Node may come from elsewhere than Debian's packages (its npm with it).
+command -v npm >/dev/null 2>&1 || need+=(nodejs npm)
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
   echo "setup: installing ${need[*]}"
