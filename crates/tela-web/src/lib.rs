@@ -5,7 +5,7 @@
 //! browser's WebGPU. `bash scripts/web.sh` builds the page into `target/web/`;
 //! `bash scripts/web.sh serve` serves it.
 //!
-//! - [`Page`] (web only) is the engine the page's JavaScript (`www/main.js`)
+//! - `Page` (web only, `src/page.rs`) is the engine the page's JavaScript (`www/main.js`)
 //!   drives: it steps a [`tela::Simulation`] and reads the GPU's metrics
 //!   without blocking ([`tela_gpu::Readback`]), and draws into the canvas.
 //! - [`SharedGpu`] lets the simulation own the GPU backend while the page
