@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
+tela_setup_web
 tela_setup_python
 
 cargo fmt --all --check
@@ -15,3 +16,5 @@ cargo test --workspace --release
 # The Python module against the CLI it binds, and its sweeps on a local Ray
 # cluster (crates/tela-py/tests; setup.sh built the module into its venv).
 "$TELA_VENV/bin/python" -m pytest -q crates/tela-py/tests
+# The web page: built to wasm, run in headless Chromium on SwiftShader, compared with the native GPU solver.
+bash scripts/web.sh test
