@@ -247,6 +247,7 @@ fn xpbd_reset_replays_the_same_run() {
     gpu.reset().expect("reset");
     run(&mut gpu, 2);
     assert_eq!(gpu.positions().expect("positions"), first, "a reset XPBD run must repeat bit for bit");
+}
 
 /// Face contact (`faces = true`, docs/physics.md §9), the same scheme on both
 /// backends: a 3 x 3 cloth (0.2 m) falls onto a sphere of radius 6 cm centred
