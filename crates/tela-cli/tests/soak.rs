@@ -105,9 +105,14 @@ fn soak(backend: &str, response: &str, steps: u64) -> serde_json::Value {
 
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let (mut e_min, mut e_max, mut depth, mut strain, mut rows) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64, 0);
+    // NaN in max_face_depth_swept_m means "not computed" (f32 and the GPU without face contact); every
+    // other figure must be finite.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let swept = header.iter().position(|h| *h == "max_face_depth_swept_m");
     for line in csv.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        assert!(v.iter().all(|x| x.is_finite()), "{what}: a figure is not finite: {line}");
+        let finite = v.iter().enumerate().all(|(k, x)| x.is_finite() || (Some(k) == swept && x.is_nan()));
+        assert!(finite, "{what}: a figure is not finite: {line}");
         let e = v[5] + v[6];
         e_min = e_min.min(e);
         e_max = e_max.max(e);

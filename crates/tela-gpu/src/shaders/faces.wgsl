@@ -426,6 +426,23 @@ fn face_samples(k: ColliderRecord, max_disp: f32) -> u32 {
     return 1u;
 }
 
+// b - a of two translations.
+fn centre_difference(b: Centre, a: Centre) -> vec3<f32> {
+    return (b.hi - a.hi) + (b.offset - a.offset);
+}
+
+// The collider's translation after substep s of the frame (0: its start), as
+// an f32 offset from its high part: the face pass works in f32 coordinates
+// relative to the collider (the point contact's double-float centre is
+// collide.wgsl's translation_df).
+fn translation_at(c: ColliderRecord, s: u32) -> Centre {
+    if s >= params.substeps {
+        return Centre(c.end_hi, c.end_lo);
+    }
+    let f = f32(s) / f32(params.substeps);
+    return Centre(c.start_hi, c.start_lo + c.motion * f);
+}
+
 // Step 1 for point p: (p_end, d) as collide.wgsl's step 4.1.
 fn local_path(k: ColliderRecord, p: u32, s: u32) -> array<vec3<f32>, 2> {
     let t_end = translation_at(k, s);
