@@ -13,6 +13,8 @@ pub const INTEGRATORS: &str = include_str!("shaders/integrators.wgsl");
 pub const PER_STAGE: &str = include_str!("shaders/per_stage.wgsl");
 /// Entry point of the fused small-cloth path (one workgroup).
 pub const FUSED_SMALL_CLOTH: &str = include_str!("shaders/fused_small_cloth.wgsl");
+/// Segment-segment and segment-triangle queries shared by the metrics and the face contact.
+pub const TRIANGLES: &str = include_str!("shaders/triangles.wgsl");
 /// Entry point of the metrics reduction (docs/physics.md §6).
 pub const METRICS: &str = include_str!("shaders/metrics.wgsl");
 /// Entry points of XPBD's substep (docs/physics.md §10).
@@ -28,6 +30,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("integrators.wgsl", INTEGRATORS),
     ("per_stage.wgsl", PER_STAGE),
     ("fused_small_cloth.wgsl", FUSED_SMALL_CLOTH),
+    ("triangles.wgsl", TRIANGLES),
     ("metrics.wgsl", METRICS),
     ("faces.wgsl", FACES),
     ("xpbd.wgsl", XPBD),
@@ -37,8 +40,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
 pub const SHADER_MODULES: &[(&str, &[&str])] = &[
     ("per_stage", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "per_stage.wgsl"]),
     ("fused_small_cloth", &["cloth.wgsl", "collide.wgsl", "integrators.wgsl", "fused_small_cloth.wgsl"]),
-    ("metrics", &["cloth.wgsl", "collide.wgsl", "metrics.wgsl"]),
-    ("faces", &["cloth.wgsl", "collide.wgsl", "faces.wgsl"]),
+    ("metrics", &["cloth.wgsl", "collide.wgsl", "triangles.wgsl", "metrics.wgsl"]),
+    ("faces", &["cloth.wgsl", "collide.wgsl", "triangles.wgsl", "faces.wgsl"]),
     ("xpbd", &["cloth.wgsl", "collide.wgsl", "xpbd.wgsl"]),
 ];
 
