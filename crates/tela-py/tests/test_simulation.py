@@ -2,6 +2,7 @@
 
 import json
 import os
+import math
 import pickle
 import signal
 import threading
@@ -51,6 +52,9 @@ def test_metrics_are_metrics_csv_row(tela_bin, small_slope, tmp_path):
     for key, field in zip(tela.METRICS, rows[-1].split(",")):
         if isinstance(m[key], int):
             assert m[key] == int(field), key
+        elif math.isnan(float(field)):
+            # NaN: a figure this backend does not compute (max_face_depth_swept_m in f32).
+            assert math.isnan(m[key]), key
         else:
             assert float(format(m[key], digits.get(key, ".6e"))) == float(field), key
     assert m["frame"] == 30 and m["points_inside"] >= 0

@@ -33,7 +33,8 @@ fn readbacks_give_the_blocking_reads_bits_after_contact() {
     let readback = gpu.lock().metrics_readback(&at).expect("submit metrics");
     let mut asynchronous = pollster::block_on(readback.read()).expect("read metrics");
     (asynchronous.frame, asynchronous.time_s) = (sim.frame(), sim.time_s());
-    assert_eq!(asynchronous, blocking);
+    // Compared as printed: NaN (a figure not computed) is not == itself; every other value prints exactly.
+    assert_eq!(format!("{asynchronous:?}"), format!("{blocking:?}"));
     assert!(blocking.points_inside == 0 && blocking.finite, "ray-sphere keeps every point outside: {blocking:?}");
 
     let positions = sim.positions().expect("positions");
