@@ -1,6 +1,7 @@
 // The page in headless Chromium (WebGPU on SwiftShader, a CPU Vulkan device):
 // it must run a scene with contact, report it through window.tela, agree with
-// the native GPU solver, reject a bad scene by its key, and draw the cloth.
+// the native GPU solver (with the scene's integrator, and with XPBD, the page's
+// default), reject a bad scene by its key, and draw the cloth.
 // It fails, never skips, when the browser or the adapter is missing.
 //
 //   node crates/tela-web/tests/page.test.js      (after bash scripts/web.sh; run by scripts/web.sh test)
@@ -25,6 +26,8 @@ const telaBin = process.env.TELA_BIN || path.join(root, 'target/release/tela');
 const out = path.resolve(root, process.env.TELA_WEB_OUT || 'target/web-test');
 const SCENE = 'paper-moving-contact';
 const FRAMES = 16;
+// XPBD frames of 1/60 s (20 substeps each) for the default-integrator check.
+const XPBD_FRAMES = 6;
 // backends_agree's TOL_M: about 3 f32 ulps at 1 m; both sides are f32 GPU
 // solvers of the same kernels (here SwiftShader against lavapipe).
 const TOL_M = 2e-7;
@@ -57,11 +60,11 @@ function classify(r, g, b) {
   return 'other';
 }
 
-/// The native GPU solver's positions after the scene's frames (final.obj, 1e-9 m).
-function nativePositions(scenePath) {
+/// The native GPU solver's positions after `frames` frames (final.obj, 1e-9 m), `extra` flags added.
+function nativePositions(scenePath, frames, extra = []) {
   if (!fs.existsSync(telaBin)) throw new Error(`${telaBin} is missing\n  fix: cargo build --release -p tela-cli`);
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'tela-web-native-'));
-  execFileSync(telaBin, ['run', scenePath, '--backend', 'gpu', '--frames', String(FRAMES), '--out', dir], {
+  execFileSync(telaBin, ['run', scenePath, '--backend', 'gpu', '--frames', String(frames), '--out', dir, ...extra], {
     stdio: ['ignore', 'ignore', 'inherit'],
   });
   const obj = fs.readFileSync(path.join(dir, 'final.obj'), 'utf8');
@@ -74,7 +77,8 @@ async function main() {
   if (!fs.existsSync(browserPath)) throw new Error(`no Chromium at ${browserPath}\n  fix: apt-get install chromium (scripts/setup.sh does)`);
   fs.mkdirSync(out, { recursive: true });
   const scenePath = path.join(__dirname, 'scenes', `${SCENE}.toml`);
-  const native = nativePositions(scenePath);
+  const native = nativePositions(scenePath, FRAMES);
+  const nativeXpbd = nativePositions(scenePath, XPBD_FRAMES, ['--integrator', 'xpbd']);
 
   const { server, url } = await serve({ '/': web, '/test-scenes/': path.join(__dirname, 'scenes') });
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'tela-chromium-'));
@@ -92,12 +96,24 @@ async function main() {
     page.on('console', (m) => console_.push(`${m.type()}: ${m.text()}`));
     page.on('pageerror', (e) => console_.push(`pageerror: ${e.message}`));
     const started = Date.now();
-    await page.goto(`${url}?scene=test-scenes/${SCENE}.toml&frames=${FRAMES}&path=per-stage`);
-    await page.waitForFunction(() => document.title.startsWith('tela: '), null, { timeout: 240000 }).catch(() => {});
-    const title = await page.title();
-    if (title !== 'tela: done') {
-      throw new Error(`the page's title is \`${title}\`, not \`tela: done\`\n  console:\n    ${console_.join('\n    ')}`);
-    }
+    const open = async (query) => {
+      await page.goto(`${url}?${query}`);
+      await page.waitForFunction(() => document.title.startsWith('tela: '), null, { timeout: 240000 }).catch(() => {});
+      const title = await page.title();
+      if (title !== 'tela: done') {
+        throw new Error(`the page's title is \`${title}\`, not \`tela: done\`\n  console:\n    ${console_.join('\n    ')}`);
+      }
+    };
+    const distance = (flat, ref) => {
+      let d = 0;
+      ref.forEach((q, i) => {
+        const dist = Math.hypot(flat[3 * i] - Math.fround(q[0]), flat[3 * i + 1] - Math.fround(q[1]), flat[3 * i + 2] - Math.fround(q[2]));
+        d = Math.max(d, Number.isNaN(dist) ? Infinity : dist);
+      });
+      return d;
+    };
+    const readPositions = async () => Array.from(await page.evaluate(async () => Array.from(await window.tela.positions())));
+    await open(`scene=test-scenes/${SCENE}.toml&frames=${FRAMES}&path=per-stage&integrator=scene`);
     const wall_s = (Date.now() - started) / 1000;
     const stats = await page.evaluate(() => window.tela.stats());
     console.log(`web: ${SCENE}, ${FRAMES} frames in ${wall_s.toFixed(1)} s (load included) on ${stats.adapter}; ${stats.backend}`);
@@ -109,13 +125,10 @@ async function main() {
     check(stats.max_point_depth_m === 0, `max_point_depth_m is ${stats.max_point_depth_m} with ray-sphere (0 wanted)`);
     check(/swiftshader/i.test(stats.adapter), `the adapter is SwiftShader (\`${stats.adapter}\`)`);
 
-    const flat = Array.from(await page.evaluate(async () => Array.from(await window.tela.positions())));
+    check(stats.integrator === 'rk4', `integrator=scene keeps the scene's integrator (rk4): ${stats.integrator}`);
+    const flat = await readPositions();
     check(flat.length === 3 * native.length, `positions() holds ${flat.length / 3} points, the native run ${native.length}`);
-    let d = 0;
-    native.forEach((q, i) => {
-      const dist = Math.hypot(flat[3 * i] - Math.fround(q[0]), flat[3 * i + 1] - Math.fround(q[1]), flat[3 * i + 2] - Math.fround(q[2]));
-      d = Math.max(d, Number.isNaN(dist) ? Infinity : dist);
-    });
+    const d = distance(flat, native);
     check(d < TOL_M, `positions() are ${d.toExponential(3)} m from the native GPU solver's (tolerance ${TOL_M} m)`);
 
     // Contact happened: some point within 1 mm of the sphere's collision surface (r + o).
@@ -145,8 +158,16 @@ async function main() {
     check(share('front') > 0.01, `the cloth's front covers ${(100 * share('front')).toFixed(1)}% of the canvas (screenshot ${path.relative(root, shotPath)})`);
     check(share('sphere') > 0.002 || share('back') > 0.01, `a sphere or the cloth's back shows (${(100 * share('sphere')).toFixed(2)}%, ${(100 * share('back')).toFixed(2)}%)`);
 
+    // The page's default integrator is XPBD: the same scene without `integrator=` runs it, as the native solver does.
+    await open(`scene=test-scenes/${SCENE}.toml&frames=${XPBD_FRAMES}&path=per-stage`);
+    const xs = await page.evaluate(() => window.tela.stats());
+    check(xs.integrator === 'xpbd', `the page defaults to xpbd: ${xs.integrator}`);
+    check(xs.frame === XPBD_FRAMES, `xpbd: stats().frame is ${xs.frame}, ran ${XPBD_FRAMES}`);
+    const dx = distance(await readPositions(), nativeXpbd);
+    check(dx < TOL_M, `xpbd: positions() are ${dx.toExponential(3)} m from the native GPU solver's (tolerance ${TOL_M} m)`);
+
     if (process.env.TELA_WEB_BENCH) await bench(page, url);
-    fs.writeFileSync(path.join(out, 'stats.json'), JSON.stringify({ wall_s, stats, distance_m: d }, null, 1));
+    fs.writeFileSync(path.join(out, 'stats.json'), JSON.stringify({ wall_s, stats, distance_m: d, xpbd_distance_m: dx }, null, 1));
   } finally {
     await browser.close();
     server.close();

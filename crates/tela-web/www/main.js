@@ -3,12 +3,16 @@
 //
 // URL: ?scene=NAME (a preset, or a .toml file next to the page) &frames=N (run N
 // frames, then set document.title to `tela: done` or `tela: error: ...`)
-// &path=auto|per-stage|fused (the GPU kernels) &response=NAME (every collider).
+// &path=auto|per-stage|fused (the GPU kernels) &response=NAME (every collider)
+// &integrator=NAME|scene (default xpbd; `scene` keeps the scene's own).
 import init, { Page, presets, integrators } from './tela_web.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
 const PLOT_SECONDS = 10;
+// The page is interactive: XPBD steps a 1/60 s frame in a few substeps, where
+// the paper's RK4 needs hundreds of steps for the same simulated time.
+const DEFAULT_INTEGRATOR = 'xpbd';
 
 const NO_WEBGPU = `<h2>This page needs WebGPU, and this browser does not offer it.</h2>
 <p>WebGPU is in Chrome and Edge 113 or later on Windows, macOS and ChromeOS, and on Android 12 or later;
@@ -163,9 +167,15 @@ async function sceneText(name) {
   throw new Error(`no preset named \`${name}\`\n  fix: use one of ${presets().map(([n]) => n).join(', ')}, or a .toml file next to the page`);
 }
 
-async function loadScene(text) {
+// Loads scene text; with `integrator` (a name, not 'scene') it runs with that integrator.
+async function loadScene(text, integrator) {
   await enqueue(() => page.loadScene(text));
+  await useIntegrator(integrator);
   await restarted();
+}
+
+async function useIntegrator(name) {
+  if (name && name !== 'scene' && name !== page.info().integrator) await enqueue(() => page.setIntegrator(name));
 }
 
 async function run(frames) {
@@ -211,7 +221,11 @@ function animate() {
 function wire() {
   for (const [name] of presets()) $('preset').add(new Option(name, name));
   for (const name of integrators()) $('integrator').add(new Option(name, name));
-  $('preset').onchange = () => sceneText($('preset').value).then(loadScene).then(() => showError(null), showError);
+  // A preset keeps the integrator the picker shows; a file runs with its own.
+  $('preset').onchange = () =>
+    sceneText($('preset').value)
+      .then((text) => loadScene(text, $('integrator').value))
+      .then(() => showError(null), showError);
   $('file').onchange = async () => {
     const f = $('file').files[0];
     if (f) await loadScene(await f.text()).then(() => showError(null), showError);
@@ -278,6 +292,7 @@ async function start() {
   const name = params.get('scene') || 'paper-moving';
   const text = await sceneText(name);
   page = await Page.create($('canvas'), text, params.get('path') || 'auto');
+  await useIntegrator(params.get('integrator') || DEFAULT_INTEGRATOR);
   if (params.get('response')) page.setResponse(-1, params.get('response'));
   $('preset').value = presets().some(([n]) => n === name) ? name : '';
   await restarted();
