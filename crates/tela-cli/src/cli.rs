@@ -1,6 +1,6 @@
 //! Command-line arguments.
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 use tela::{Integrator, Precision, Response, Scene, SimdLevel};
@@ -236,4 +236,24 @@ pub struct ViewArgs {
     /// Print frame and simulation rates once a second.
     #[arg(long)]
     pub stats: bool,
+    /// Frames per picture: real-time steps what the wall clock owes (simulated time keeps up with
+    /// wall time however slow drawing is), picture steps one frame per picture.
+    #[arg(long, value_enum, default_value = "real-time")]
+    pub pace: Pace,
+}
+
+/// `tela view --pace`.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Pace {
+    RealTime,
+    Picture,
+}
+
+impl From<Pace> for tela_render::Pace {
+    fn from(p: Pace) -> Self {
+        match p {
+            Pace::RealTime => tela_render::Pace::RealTime,
+            Pace::Picture => tela_render::Pace::EveryPicture,
+        }
+    }
 }

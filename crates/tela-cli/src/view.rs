@@ -40,6 +40,7 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
     opts.frames = args.frames;
     opts.screenshot = args.screenshot.clone();
     opts.print_stats = args.stats;
+    opts.pace = args.pace.into();
     if args.screenshot.is_some() && args.frames.is_none() {
         return Err(Failure::Input("--screenshot needs --frames N (run N frames, save, exit)".into()));
     }

@@ -40,6 +40,7 @@ fn viewer_screenshot_shows_the_cloth_on_both_backends() {
         let shot = dir.join(format!("{backend}.png"));
         let o = Command::new(env!("CARGO_BIN_EXE_tela"))
             .args(["view", "paper-static", "--substeps", "20", "--dt", "1e-4", "--frames", "60", "--size", "320x240"])
+            .args(["--pace", "picture"])
             .args(["--no-vsync", "--backend", backend, "--screenshot", shot.to_str().unwrap()])
             .env("DISPLAY", &x.1)
             .env_remove("WAYLAND_DISPLAY")

@@ -19,3 +19,17 @@ fn on_gpu(scene: &Scene) -> Simulation {
 fn rod_sweep_faces_carry_the_curtain() {
     f::rod_sweep_faces_carry_the_curtain(&on_gpu);
 }
+
+/// Under XPBD on the scene's own frames (20 substeps each): the face pass
+/// runs after every substep's collision, as the CPU's does.
+#[test]
+fn rod_sweep_faces_carry_the_curtain_under_xpbd() {
+    f::rod_sweep_faces_carry_the_curtain(&|s: &Scene| {
+        let mut x = s.clone();
+        x.solver.integrator = tela::Integrator::Xpbd;
+        x.solver.xpbd_frame_s = s.frame_s();
+        x.solver.xpbd_substeps = 20;
+        x.validate().expect("valid");
+        on_gpu(&x)
+    });
+}

@@ -32,6 +32,7 @@ mod camera;
 mod compose;
 mod error;
 mod frames;
+mod pacing;
 mod renderer;
 mod scenery;
 mod shapes;
@@ -45,6 +46,7 @@ pub use camera::{Bounds, Camera, View, DEFAULT_FOV_Y_DEG};
 pub use compose::{compose_side_by_side, draw_text, text_height, text_width, ComposeStyle};
 pub use error::RenderError;
 pub use frames::{render_frames, RenderedFrame};
+pub use pacing::{Pace, Pacer, STEP_BUDGET_S};
 pub use renderer::{
     shaders, srgb_to_linear, ClothSource, Palette, PositionLayout, RenderOptions, Renderer, HEADLESS_FORMAT,
 };

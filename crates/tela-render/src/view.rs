@@ -1,8 +1,10 @@
 //! The live viewer: a winit window that steps a solver one frame per picture.
 //!
 //! Each picture:
-//! 1. unless paused, the solver steps one frame (`substeps` steps) — the paper's
-//!    frame is one simulation frame per drawn frame;
+//! 1. unless paused, the solver steps the frames (`substeps` steps each) that
+//!    [`ViewOptions::pace`] asks for: in real time, as many as the wall clock
+//!    owes, so simulated time keeps up however long a picture takes to draw
+//!    (see `pacing`); or one per picture, the paper's frame per drawn frame;
 //! 2. the renderer draws the cloth and every collider into the window's
 //!    surface: a GPU solver's positions straight from its position buffer (the
 //!    solver runs on the viewer's device, see [`SolverFactory`]), nothing read
@@ -33,6 +35,7 @@ use winit::window::{Window, WindowId};
 
 use crate::camera::{Camera, View};
 use crate::error::RenderError;
+use crate::pacing::{Pace, Pacer, STEP_BUDGET_S};
 use crate::renderer::{read_texture_buffer, ClothSource, PositionLayout, RenderOptions, Renderer};
 use crate::shapes::ColliderShape;
 use crate::snapshot::{scene_bounds, ClothMesh};
@@ -92,6 +95,8 @@ pub struct ViewOptions {
     pub screenshot: Option<PathBuf>,
     /// Print the frame and simulation rates to stderr once a second (default: false).
     pub print_stats: bool,
+    /// Frames stepped per picture (default: [`Pace::RealTime`]).
+    pub pace: Pace,
 }
 
 impl ViewOptions {
@@ -110,6 +115,7 @@ impl ViewOptions {
             frames: None,
             screenshot: None,
             print_stats: false,
+            pace: Pace::RealTime,
         }
     }
 }
@@ -267,6 +273,10 @@ struct App {
     base_integrator: Option<Integrator>,
     /// The integrator `i` switched to, if it has.
     integrator: Option<Integrator>,
+    /// The frames each picture steps.
+    pacer: Pacer,
+    /// When the viewer's clock started, for the pacer's seconds.
+    epoch: Instant,
 }
 
 #[derive(Clone, Copy)]
@@ -284,6 +294,7 @@ enum Drag {
 
 impl App {
     fn new(opts: ViewOptions) -> Self {
+        let opts_pace = opts.pace;
         App {
             // A run of `frames` frames must not wait for a key.
             paused: opts.start_paused && opts.frames.is_none(),
@@ -303,6 +314,9 @@ impl App {
             adapter: String::new(),
             base_integrator: None,
             integrator: None,
+            // The frame is the solver's, set when `init` makes it.
+            pacer: Pacer::new(opts_pace, 1.0),
+            epoch: Instant::now(),
         }
     }
 
@@ -366,6 +380,7 @@ impl App {
         renderer.set_stage(Some(bounds));
         self.orbit = Orbit::from_camera(&Camera::framing(self.opts.view, &bounds, w as f32 / h as f32));
         let mesh = ClothMesh::from_fabric(solver.fabric());
+        self.pacer.restart(solver.scene().frame_s());
         let gfx = Gfx { window, surface, config, renderer };
         self.live = Some(Live { gfx, solver, backend, mesh, positions: Vec::new() });
         Ok(())
@@ -443,24 +458,32 @@ impl App {
         let Some(live) = self.live.as_mut() else { return Ok(()) };
         let now = Instant::now();
         self.stats.started.get_or_insert(now);
-        let done = self.opts.frames.is_some_and(|n| live.solver.frame() >= n);
-        if (!self.paused || self.step_once) && !done {
-            self.step_once = false;
-            let t = Instant::now();
-            match live.solver.step_frame() {
-                Ok(()) => {
-                    self.stats.sim_frames += 1;
-                    self.stats.step_time += t.elapsed();
-                }
-                Err(e) => {
+        let left = self.opts.frames.map_or(u64::MAX, |n| n.saturating_sub(live.solver.frame()));
+        let frame_s = live.solver.scene().frame_s();
+        if self.paused && !self.step_once {
+            self.pacer.restart(frame_s);
+        } else if left > 0 {
+            let secs = |t: Instant| (t - self.epoch).as_secs_f64();
+            let owed = if std::mem::take(&mut self.step_once) { 1 } else { self.pacer.owed(secs(now)) };
+            let (mut stepped, mut spent) = (0, Duration::ZERO);
+            while stepped < owed.min(left) && (stepped == 0 || spent.as_secs_f64() < STEP_BUDGET_S) {
+                let t = Instant::now();
+                let result = live.solver.step_frame();
+                spent += t.elapsed();
+                if let Err(e) = result {
                     if self.opts.frames.is_some() {
                         return Err(e.into());
                     }
                     eprintln!("tela view: {e}");
                     self.message = Some("solver failed: paused (r resets)".into());
                     self.paused = true;
+                    break;
                 }
+                stepped += 1;
             }
+            self.stats.sim_frames += stepped;
+            self.stats.step_time += spent;
+            self.pacer.record(secs(Instant::now()), owed, stepped);
         }
         let t = Instant::now();
         // A GPU solver on this device is drawn from its buffer; any other solver's positions are read.
@@ -573,6 +596,7 @@ impl App {
                     self.step_once = true;
                 }
                 "r" => {
+                    self.pacer.restart(live.solver.scene().frame_s());
                     self.message = Some(match live.solver.reset() {
                         Ok(()) => "reset".into(),
                         Err(e) => format!("reset failed: {e}"),
@@ -641,6 +665,7 @@ impl App {
         });
         match made {
             Ok(s) => {
+                self.pacer.restart(s.scene().frame_s());
                 live.solver = s;
                 self.integrator = Some(next);
                 self.message = Some(format!("integrator: {} (the cloth carried over)", next.name()));
@@ -667,6 +692,7 @@ impl App {
                     let _ = s.set_response(k, r);
                 }
                 live.mesh = ClothMesh::from_fabric(s.fabric());
+                self.pacer.restart(s.scene().frame_s());
                 live.solver = s;
                 live.backend = next;
                 self.message = Some(format!("backend: {next} (restarted at frame 0)"));

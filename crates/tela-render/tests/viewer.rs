@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use tela::BackendKind;
-use tela_render::ViewOptions;
+use tela_render::{Pace, ViewOptions};
 
 #[test]
 fn viewer_runs_60_frames_under_xvfb_and_its_screenshot_shows_the_cloth() {
@@ -25,6 +25,8 @@ fn viewer_runs_60_frames_under_xvfb_and_its_screenshot_shows_the_cloth() {
     opts.title = "paper-static (test)".into();
     opts.size = (320, 240);
     opts.vsync = false;
+    // One frame per picture: the same pictures however fast this machine draws.
+    opts.pace = Pace::EveryPicture;
     opts.frames = Some(60);
     opts.screenshot = Some(shot.clone());
     let report = tela_render::run_viewer(opts).unwrap_or_else(|e| panic!("{e}"));

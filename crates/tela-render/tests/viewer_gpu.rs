@@ -9,7 +9,7 @@ mod common;
 use common::*;
 use tela::BackendKind;
 use tela_gpu::{GpuBackend, GpuContext, GpuOptions};
-use tela_render::ViewOptions;
+use tela_render::{Pace, ViewOptions};
 
 #[test]
 fn viewer_draws_a_gpu_simulation_from_its_position_buffer() {
@@ -30,6 +30,8 @@ fn viewer_draws_a_gpu_simulation_from_its_position_buffer() {
     opts.backend = BackendKind::Gpu;
     opts.size = (320, 240);
     opts.vsync = false;
+    // One frame per picture: the same pictures however fast this machine draws.
+    opts.pace = Pace::EveryPicture;
     opts.frames = Some(20);
     opts.screenshot = Some(shot.clone());
     let report = tela_render::run_viewer(opts).unwrap_or_else(|e| panic!("{e}"));

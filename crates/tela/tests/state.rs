@@ -93,20 +93,28 @@ fn a_state_of_another_scene_is_refused() {
 
 #[test]
 fn one_two_and_four_threads_give_the_same_bits() {
-    let mut s = scene("paper-moving", Integrator::Rk4);
-    s.cloth.nx = 64;
-    s.cloth.ny = 48;
+    // Both reach the sphere (see `scene`): XPBD's banded collision runs too.
+    for (integrator, frames) in [(Integrator::Rk4, 6), (Integrator::Xpbd, 40)] {
+        let mut s = scene("paper-moving", integrator);
+        s.cloth.nx = 64;
+        s.cloth.ny = 48;
+        same_bits_on_1_2_4_threads(&s, frames);
+    }
+}
+
+fn same_bits_on_1_2_4_threads(s: &Scene, frames: u64) {
     for precision in [Precision::F32, Precision::F64] {
         let states: Vec<tela::State> = [1, 2, 4]
             .into_iter()
             .map(|threads| {
                 let options = tela::CpuOptions { parallel_points: 1024, threads, ..tela::CpuOptions::default() };
-                let mut sim = Simulation::new(&s, tela::cpu_backend_with(&s, precision, options));
+                let mut sim = Simulation::new(s, tela::cpu_backend_with(s, precision, options));
                 assert_eq!(sim.info().threads, threads, "bands follow the thread count");
-                continue_run(&mut sim, 6);
+                continue_run(&mut sim, frames);
                 sim.state().expect("state")
             })
             .collect();
-        assert!(states[0] == states[1] && states[1] == states[2], "{}: thread counts differ", precision.name());
+        let what = format!("{} {}", s.solver.integrator.name(), precision.name());
+        assert!(states[0] == states[1] && states[1] == states[2], "{what}: thread counts differ");
     }
 }

@@ -228,3 +228,52 @@ fn paper_static_drape_against_rk4() {
         );
     }
 }
+
+mod faces_common;
+
+/// XPBD on the scene's own clock (frames of `frame_s`, 20 substeps), so that
+/// frame numbers mean what they mean under RK4.
+fn xpbd_same_frames(s: &Scene) -> Scene {
+    let mut x = s.clone();
+    x.solver.xpbd_frame_s = s.frame_s();
+    xpbd(x, 20)
+}
+
+#[test]
+fn faces_stay_out_under_xpbd_as_under_rk4() {
+    // paper-static without the radius offset, 2 s: points alone let faces dip
+    // into the sphere, the face pass (after each substep's point response)
+    // keeps every face out.
+    // Points are out to f64 rounding: the contact test compares |x - c|^2 with
+    // R^2, the metric takes R - |x - c|, and the two round differently by an
+    // ulp or so of R (2.8e-17 m) for a point placed on the surface.
+    const POINT_TOL_M: f64 = 1e-15;
+    let (mut depth, mut point) = ([0.0f64; 2], [0.0f64; 2]);
+    for (k, faces) in [false, true].into_iter().enumerate() {
+        let mut s = xpbd(Scene::load("paper-static").unwrap(), 20);
+        s.collision.radius_offset = false;
+        s.set_faces_all(faces);
+        let mut sim = Simulation::cpu(&s, Precision::F64);
+        let frames = (2.0 / s.frame_s()).round() as u64;
+        sim.run_frames(frames, |_, m| {
+            depth[k] = depth[k].max(m.max_face_depth_m);
+            point[k] = point[k].max(m.max_point_depth_m);
+            Ok(())
+        })
+        .expect("runs");
+    }
+    println!(
+        "paper-static under xpbd, 2 s: deepest face {:e} m with points only, {:e} m with faces; deepest point {:e}, {:e} m",
+        depth[0], depth[1], point[0], point[1]
+    );
+    assert!(point[0] <= POINT_TOL_M && point[1] <= POINT_TOL_M, "points inside: {point:?}");
+    assert!(depth[0] > 10.0 * faces_common::FACE_TOL_M, "points alone let faces in: {:e} m", depth[0]);
+    assert!(depth[1] <= faces_common::FACE_TOL_M, "faces on: {:e} m", depth[1]);
+}
+
+#[test]
+fn the_thin_fast_rod_is_caught_by_faces_under_xpbd() {
+    let make = |s: &Scene| Simulation::cpu(&xpbd_same_frames(s), Precision::F64);
+    faces_common::rod_sweep_points_only_tunnels(&make);
+    faces_common::rod_sweep_faces_carry_the_curtain(&make);
+}

@@ -346,13 +346,15 @@ impl<T: Real> CpuBackend<T> {
         let block_rows = BLOCK_POINTS.div_ceil(nx).max(2);
         let families: Vec<FamilyT<T>> = fabric.families.iter().map(|f| FamilyT::new(f, nx, ny)).collect();
         let nbands = if parallel { threads } else { 1 };
-        let bands = (0..nbands)
+        let bands: Vec<Band<T>> = (0..nbands)
             .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
             .collect();
         let zeros = || StageBuffers { lo: Soa::zeros(n), v: Soa::zeros(n) };
         let inv_mass: Vec<T> = fabric.inv_mass.iter().map(|&m| T::of(m)).collect();
-        let xpbd = (scene.solver.integrator == Integrator::Xpbd)
-            .then(|| xpbd::XpbdCpu::new(&fabric, &families, &inv_mass, scene.step_s()));
+        let xpbd = (scene.solver.integrator == Integrator::Xpbd).then(|| {
+            let rows: Vec<_> = bands.iter().map(|b| b.rows.clone()).collect();
+            xpbd::XpbdCpu::new(&fabric, &families, &inv_mass, scene.step_s(), &rows, parallel)
+        });
         let mut s = Self {
             nx,
             parallel,

@@ -11,21 +11,49 @@
 //! Jacobi rather than Gauss-Seidel so that the CPU computes what the GPU
 //! computes: every correction reads the positions of the pass's start, and
 //! each point sums its families in one fixed order (the GPU kernel's).
+//!
+//! Large cloths run each step on the row bands of the RK4 sweeps, on rayon's
+//! threads. A pass's band evaluates the constraints of its rows and of the
+//! rows above it that hold its points' partners (a halo of the largest
+//! `dj`, computed by both bands: the same operations, so the same bits), then
+//! sums per point into its own rows of `acc`; the point updates follow once
+//! every band has read the pass's start positions. Every point's sum runs in
+//! the same order serial or parallel, so both give the same bits.
 
+use std::ops::Range;
+
+use rayon::prelude::*;
+
+use super::chunks::{view, Split};
 use super::forces::FamilyT;
-use super::soa::Soa;
+use super::soa::{Compensated, Soa};
 use super::{collide_block, state_view, CpuBackend};
 use crate::fabric::Fabric;
 use crate::real::{two_sum, Real};
 use crate::xpbd::constants_for;
 
-/// XPBD's constants in `T` and its scratch.
+view!(Moving { pos_hi, pos_lo, vel_hi, vel_lo });
+view!(Sums { acc });
+
+/// XPBD's constants and its scratch.
 pub struct XpbdCpu<T> {
     k: Consts<T>,
-    /// Per constraint, at its first point's slot: `dlambda u`.
-    g: Soa<T>,
+    bands: Vec<XBand<T>>,
+    /// Per family: its grid step `(dj, di)` from first point to partner.
+    steps: Vec<(usize, isize)>,
     /// Per point: the sum of its constraints' `+-dlambda u`.
     acc: Soa<T>,
+    parallel: bool,
+}
+
+/// A band of rows and its constraint scratch.
+struct XBand<T> {
+    rows: Range<usize>,
+    /// The first row whose constraints the band evaluates (its halo's first).
+    first: usize,
+    /// Per family: `dlambda u` of each constraint at its first point's slot,
+    /// rows `first..rows.end`.
+    g: Vec<Soa<T>>,
 }
 
 /// The constants in `T`.
@@ -41,11 +69,20 @@ struct Consts<T> {
 }
 
 impl<T: Real> XpbdCpu<T> {
-    /// Constants for `fabric` at substep `h_s`; `inv_mass` in `T`.
-    pub fn new(fabric: &Fabric, families: &[FamilyT<T>], inv_mass: &[T], h_s: f64) -> Self {
+    /// Constants for `fabric` at substep `h_s`; `inv_mass` in `T`; the
+    /// passes run on `bands` (row ranges covering the grid, in order), on
+    /// rayon's threads if `parallel`.
+    pub fn new(
+        fabric: &Fabric,
+        families: &[FamilyT<T>],
+        inv_mass: &[T],
+        h_s: f64,
+        bands: &[Range<usize>],
+        parallel: bool,
+    ) -> Self {
         let c = constants_for(fabric, h_s);
         let h = T::of(h_s);
-        let n = fabric.points();
+        let (n, nx) = (fabric.points(), fabric.nx);
         let (sx, sd) = (T::of(c.position_split), T::of(c.damping_split));
         let k = Consts {
             h,
@@ -55,52 +92,68 @@ impl<T: Real> XpbdCpu<T> {
             swx: inv_mass.iter().map(|&w| sx * w).collect(),
             swd: inv_mass.iter().map(|&w| sd * w).collect(),
         };
-        Self { k, g: Soa::zeros(n), acc: Soa::zeros(n) }
+        let steps: Vec<(usize, isize)> = fabric.families.iter().map(|f| (f.dj as usize, f.di as isize)).collect();
+        let halo = steps.iter().map(|s| s.0).max().unwrap_or(0);
+        let parallel = parallel && bands.len() > 1;
+        let bands = bands
+            .iter()
+            .map(|r| {
+                let first = r.start.saturating_sub(halo);
+                let g = families.iter().map(|_| Soa::zeros((r.end - first) * nx)).collect();
+                XBand { rows: r.clone(), first, g }
+            })
+            .collect();
+        Self { k, bands, steps, acc: Soa::zeros(n), parallel }
     }
 }
 
 super::simd::dispatch! {
-    /// One Jacobi pass at the backend's SIMD level (see `jacobi_pass_body`).
+    /// One band's Jacobi pass at the backend's SIMD level (see `band_pass_body`).
     #[allow(clippy::too_many_arguments)]
-    fn jacobi_pass<T: Real>(
+    fn band_pass<T: Real>(
         damping: bool,
         x: &Consts<T>,
         families: &[FamilyT<T>],
+        steps: &[(usize, isize)],
         nx: usize,
         hi: [&[T]; 3],
         lo: [&[T]; 3],
         v: [[&[T]; 3]; 2],
-        g: &mut Soa<T>,
-        acc: &mut Soa<T>
-    ) => jacobi_pass_body
+        band: &mut XBand<T>,
+        acc: [&mut [T]; 3]
+    ) => band_pass_body
 }
 
-/// One Jacobi pass: `acc_p = sum over p's constraints of (+-dlambda u)`, the
-/// families in order, each first as `p`'s own (`p` first) then as its partner's.
+/// One band's Jacobi pass: each family's `dlambda u` for rows `first..`, then
+/// `acc_p = sum over p's constraints of (+-dlambda u)` for the band's points,
+/// the families in order, each first as `p`'s own (`p` first) then as its
+/// partner's. `acc` holds the band's points only.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn jacobi_pass_body<T: Real>(
+fn band_pass_body<T: Real>(
     damping: bool,
     x: &Consts<T>,
     families: &[FamilyT<T>],
+    steps: &[(usize, isize)],
     nx: usize,
     hi: [&[T]; 3],
     lo: [&[T]; 3],
     v: [[&[T]; 3]; 2],
-    g: &mut Soa<T>,
-    acc: &mut Soa<T>,
+    band: &mut XBand<T>,
+    mut acc: [&mut [T]; 3],
 ) {
-    acc.fill_zero();
     let (coefs, sw) = if damping { (&x.ch, &x.swd) } else { (&x.kh2, &x.swx) };
-    for (f, &coef) in families.iter().zip(coefs) {
+    let (first, rows) = (band.first, band.rows.clone());
+    for ((f, &coef), g) in families.iter().zip(coefs).zip(&mut band.g) {
         let off = f.offset as usize;
         let len = f.cols.len();
-        for j in f.rows.clone() {
+        for j in f.rows.start.max(first)..f.rows.end.min(rows.end) {
             let a0 = j * nx + f.cols.start;
             let (ra, rb) = (a0..a0 + len, a0 + off..a0 + off + len);
             let pos = [hi, lo].map(|part| part.map(|c| (&c[ra.clone()], &c[rb.clone()])));
             let (swa, swb) = (&sw[ra.clone()], &sw[rb.clone()]);
-            let out = g.c.each_mut().map(|c| &mut c[ra.clone()]);
+            let l0 = (j - first) * nx + f.cols.start;
+            let out = g.c.each_mut().map(|c| &mut c[l0..l0 + len]);
             if damping {
                 let vel = v.map(|part| part.map(|c| (&c[ra.clone()], &c[rb.clone()])));
                 constraint_row::<T, true>(coef, f.rest, pos, vel, (swa, swb), out);
@@ -108,20 +161,25 @@ fn jacobi_pass_body<T: Real>(
                 constraint_row::<T, false>(coef, f.rest, pos, pos, (swa, swb), out);
             }
         }
-        // Gather: + on the first points, then - on the partners (two loops:
-        // a partner may be the next point of the same row).
-        for d in 0..3 {
-            let (gd, ad) = (&g.c[d], &mut acc.c[d]);
-            for j in f.rows.clone() {
-                let a0 = j * nx + f.cols.start;
-                for q in a0..a0 + len {
-                    ad[q] = ad[q] + gd[q];
+    }
+    acc.iter_mut().for_each(|c| c.fill(T::zero()));
+    for ((f, g), &(dj, di)) in families.iter().zip(&band.g).zip(steps) {
+        let (c0, len) = (f.cols.start, f.cols.len());
+        for (gd, ad) in g.c.iter().zip(acc.iter_mut()) {
+            for j in rows.clone() {
+                let at = (j - rows.start) * nx + c0;
+                // + where the point is first, then - where it is the partner
+                // (of the first point dj rows up and di columns back).
+                if f.rows.contains(&j) {
+                    let gl = (j - first) * nx + c0;
+                    let (a, b) = (&mut ad[at..at + len], &gd[gl..gl + len]);
+                    a.iter_mut().zip(b).for_each(|(a, &b)| *a = *a + b);
                 }
-            }
-            for j in f.rows.clone() {
-                let a0 = j * nx + f.cols.start;
-                for q in a0..a0 + len {
-                    ad[q + off] = ad[q + off] - gd[q];
+                if j >= dj && f.rows.contains(&(j - dj)) {
+                    let gl = (j - dj - first) * nx + c0;
+                    let at = (at as isize + di) as usize;
+                    let (a, b) = (&mut ad[at..at + len], &gd[gl..gl + len]);
+                    a.iter_mut().zip(b).for_each(|(a, &b)| *a = *a - b);
                 }
             }
         }
@@ -170,68 +228,105 @@ fn constraint_row<T: Real, const DAMPING: bool>(
     }
 }
 
+/// `view` cut where each of `bands` (after the first) starts: one piece per band.
+fn pieces<V: Split>(view: V, bands: &[Range<usize>], nx: usize) -> Vec<V> {
+    let mut out = Vec::with_capacity(bands.len());
+    let (mut rest, mut at) = (view, 0);
+    for b in &bands[1..] {
+        let (a, r) = rest.split_at(b.start * nx - at);
+        out.push(a);
+        (rest, at) = (r, b.start * nx);
+    }
+    out.push(rest);
+    out
+}
+
+fn moving<'a, T: Real>(pos: &'a mut Compensated<T>, vel: &'a mut Compensated<T>) -> Moving<'a, T> {
+    Moving { start: 0, pos_hi: pos.hi.muts(), pos_lo: pos.lo.muts(), vel_hi: vel.hi.muts(), vel_lo: vel.lo.muts() }
+}
+
+/// Runs `f` on every piece, on rayon's threads if `parallel`.
+fn each<V: Send>(parallel: bool, views: Vec<V>, f: impl Fn(V) + Sync + Send) {
+    if parallel {
+        views.into_par_iter().for_each(f);
+    } else {
+        views.into_iter().for_each(f);
+    }
+}
+
 impl<T: Real> CpuBackend<T> {
     /// One XPBD substep (see the module docs).
     pub(super) fn xpbd_step(&mut self) {
         let Some(x) = self.xpbd.as_mut() else { return };
-        let (h, inv_h, n) = (x.k.h, x.k.inv_h, self.inv_mass.len());
+        let (h, inv_h, nx, parallel) = (x.k.h, x.k.inv_h, self.nx, x.parallel);
+        let rows: Vec<Range<usize>> = x.bands.iter().map(|b| b.rows.clone()).collect();
         let colliding = !self.step_colliders.is_empty();
         if colliding {
             self.verlet_prev.hi.copy_from(&self.pos.hi);
             self.verlet_prev.lo.copy_from(&self.pos.lo);
         }
+        let (free, inv_mass, gravity) = (&self.free[..], &self.inv_mass[..], self.gravity);
         // 1. Predict.
-        for d in 0..3 {
-            let gd = h * self.gravity[d];
-            let (ph, pl) = (&mut self.pos.hi.c[d], &mut self.pos.lo.c[d]);
-            let (vh, vl) = (&mut self.vel.hi.c[d], &mut self.vel.lo.c[d]);
-            for q in 0..n {
-                let (a, b) = two_sum(vh[q], vl[q] + gd * self.free[q]);
-                vh[q] = a;
-                vl[q] = b;
-                let (c, e) = two_sum(ph[q], pl[q] + h * (a + b));
-                ph[q] = c;
-                pl[q] = e;
+        each(parallel, pieces(moving(&mut self.pos, &mut self.vel), &rows, nx), |m| {
+            let Moving { start, pos_hi, pos_lo, vel_hi, vel_lo } = m;
+            for d in 0..3 {
+                let gd = h * gravity[d];
+                let (ph, pl, vh, vl) = (&mut *pos_hi[d], &mut *pos_lo[d], &mut *vel_hi[d], &mut *vel_lo[d]);
+                for q in 0..ph.len() {
+                    let (a, b) = two_sum(vh[q], vl[q] + gd * free[start + q]);
+                    vh[q] = a;
+                    vl[q] = b;
+                    let (c, e) = two_sum(ph[q], pl[q] + h * (a + b));
+                    ph[q] = c;
+                    pl[q] = e;
+                }
             }
-        }
-        // 2. Positions.
-        let v = [self.vel.hi.refs(), self.vel.lo.refs()];
-        let (g, acc) = (&mut x.g, &mut x.acc);
-        jacobi_pass(self.simd, false, &x.k, &self.families, self.nx, self.pos.hi.refs(), self.pos.lo.refs(), v, g, acc);
-        for d in 0..3 {
-            let (ph, pl) = (&mut self.pos.hi.c[d], &mut self.pos.lo.c[d]);
-            let (vh, vl) = (&mut self.vel.hi.c[d], &mut self.vel.lo.c[d]);
-            let ad = &x.acc.c[d];
-            for q in 0..n {
-                let dx = ad[q] * self.inv_mass[q];
-                let (a, b) = two_sum(ph[q], pl[q] + dx);
-                ph[q] = a;
-                pl[q] = b;
-                let (c, e) = two_sum(vh[q], vl[q] + dx * inv_h);
-                vh[q] = c;
-                vl[q] = e;
-            }
-        }
-        // 3. Damping.
-        let v = [self.vel.hi.refs(), self.vel.lo.refs()];
-        let (g, acc) = (&mut x.g, &mut x.acc);
-        jacobi_pass(self.simd, true, &x.k, &self.families, self.nx, self.pos.hi.refs(), self.pos.lo.refs(), v, g, acc);
-        for d in 0..3 {
-            let (vh, vl) = (&mut self.vel.hi.c[d], &mut self.vel.lo.c[d]);
-            let ad = &x.acc.c[d];
-            for q in 0..n {
-                let (c, e) = two_sum(vh[q], vl[q] + ad[q] * self.inv_mass[q]);
-                vh[q] = c;
-                vl[q] = e;
-            }
+        });
+        for damping in [false, true] {
+            // 2. and 3.: the pass, band by band, then the point updates.
+            let (pos, vel) = (&self.pos, &self.vel);
+            let v = [vel.hi.refs(), vel.lo.refs()];
+            let (hi, lo) = (pos.hi.refs(), pos.lo.refs());
+            let (simd, k, families, steps) = (self.simd, &x.k, &self.families[..], &x.steps[..]);
+            let sums = pieces(Sums { start: 0, acc: x.acc.muts() }, &rows, nx);
+            let jobs: Vec<_> = x.bands.iter_mut().zip(sums).collect();
+            each(parallel, jobs, |(band, s)| band_pass(simd, damping, k, families, steps, nx, hi, lo, v, band, s.acc));
+            let acc = &x.acc;
+            each(parallel, pieces(moving(&mut self.pos, &mut self.vel), &rows, nx), |m| {
+                let Moving { start, pos_hi, pos_lo, vel_hi, vel_lo } = m;
+                for d in 0..3 {
+                    let ad = &acc.c[d][start..];
+                    let (ph, pl, vh, vl) = (&mut *pos_hi[d], &mut *pos_lo[d], &mut *vel_hi[d], &mut *vel_lo[d]);
+                    for q in 0..ph.len() {
+                        let dx = ad[q] * inv_mass[start + q];
+                        if damping {
+                            let (c, e) = two_sum(vh[q], vl[q] + dx);
+                            vh[q] = c;
+                            vl[q] = e;
+                        } else {
+                            let (a, b) = two_sum(ph[q], pl[q] + dx);
+                            ph[q] = a;
+                            pl[q] = b;
+                            let (c, e) = two_sum(vh[q], vl[q] + dx * inv_h);
+                            vh[q] = c;
+                            vl[q] = e;
+                        }
+                    }
+                }
+            });
         }
         // 4. Collision, on the path from the substep's start.
         if colliding {
             let next = &mut self.stage[self.cur ^ 1];
-            let mut view =
+            let view =
                 state_view(&mut self.pos, &mut self.vel, &mut self.sum_x, &mut self.sum_v, next, &mut self.accel);
             let prev = [self.verlet_prev.hi.refs(), self.verlet_prev.lo.refs()];
-            collide_block(&mut view, prev, &self.free, &self.step_colliders);
+            let colliders = &self.step_colliders[..];
+            each(parallel, pieces(view, &rows, nx), |mut block| {
+                let r = block.start..block.start + block.pos_hi[0].len();
+                let prev = prev.map(|part| part.map(|c| &c[r.clone()]));
+                collide_block(&mut block, prev, &free[r], colliders);
+            });
         }
     }
 }
