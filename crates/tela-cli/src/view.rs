@@ -47,7 +47,8 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
     let r = tela_render::run_viewer(opts).map_err(|e| Failure::Run(e.to_string()))?;
     eprintln!(
         "{}: {} pictures ({} from the GPU solver's buffer) and {} simulation frames in {:.2} s: {:.1} fps drawn, \
-         {:.1} simulation frames/s ({:.0} steps/s, {:.3}x real time), {:.2} ms a step_frame",
+         {:.1} simulation frames/s ({:.0} steps/s, {:.3}x real time), {:.2} ms a step_frame ({:.0} % of the \
+         frame's {:.2} ms of simulated time)",
         r.adapter,
         r.frames_drawn,
         r.pictures_from_gpu_buffer,
@@ -57,7 +58,9 @@ pub fn view(args: ViewArgs) -> Result<(), Failure> {
         r.sim_frames_per_s,
         r.sim_frames_per_s * scene.substeps() as f64,
         r.sim_frames_per_s * scene.frame_s(),
-        r.mean_step_ms
+        r.mean_step_ms,
+        100.0 * r.mean_step_ms / (1e3 * scene.frame_s()),
+        1e3 * scene.frame_s()
     );
     Ok(())
 }
