@@ -32,3 +32,8 @@ fn paper_static_faces_stay_out() {
 fn paper_moving_faces_stay_out() {
     f::paper_faces_stay_out(&|s: &Scene| Simulation::cpu(s, Precision::F32), "paper-moving", 150);
 }
+
+#[test]
+fn drape_with_stretched_cells() {
+    f::drape_with_stretched_cells(&cpu);
+}

@@ -127,3 +127,117 @@ pub fn paper_faces_stay_out(make: Make, preset: &str, frames: u64) {
         .fold(f64::INFINITY, f64::min);
     assert!(gap < 5e-3, "{preset}: the cloth ends {gap} m from the sphere");
 }
+
+/// A taut sheet: 12 x 12 points, 4 cm apart, every border point pinned and
+/// every spring's rest length 0.8 of the spacing, so the pins hold it 25 %
+/// stretched (it cannot shrink, as a sheet pinned at two corners does). A
+/// sphere of radius 10 cm rises from under it to 5 cm above its plane in
+/// 0.1 s and stays: the sheet tents over it and the cells in contact stretch
+/// further. `faces` and `offset` switch face contact and the radius offset.
+pub fn taut_sheet(faces: bool, offset: bool) -> Scene {
+    let n = 12;
+    let pins: Vec<String> = (0..n)
+        .flat_map(|j| (0..n).map(move |i| (i, j)))
+        .filter(|&(i, j)| i == 0 || j == 0 || i == n - 1 || j == n - 1)
+        .map(|(i, j)| format!("[{i}, {j}]"))
+        .collect();
+    // k and the point mass put RK4's stable step (`tela info`) at 2.3e-3 s, 4.5 times this dt.
+    let toml = format!(
+        r#"
+name = "taut-sheet"
+[cloth]
+nx = {n}
+ny = {n}
+width_m = 0.44
+height_m = 0.44
+mass_kg = 1.44
+plane = "xz"
+origin_m = [-0.22, 1.0, -0.22]
+rest_length_scale = 0.8
+pins = [{pins}]
+[springs.structural]
+enabled = true
+k_n_per_m = 2000.0
+c_ns_per_m = 1.0
+[springs.shear]
+enabled = true
+k_n_per_m = 2000.0
+c_ns_per_m = 1.0
+[solver]
+integrator = "rk4"
+dt_s = 5e-4
+substeps = 20
+frames = 40
+[collision]
+response = "ray-sphere"
+radius_offset = {offset}
+faces = {faces}
+[sphere]
+center_m = [0.0, 0.85, 0.0]
+radius_m = 0.1
+motion = {{ kind = "keyframes", times_s = [0.0, 0.1], positions_m = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0]] }}
+"#,
+        pins = pins.join(", ")
+    );
+    Scene::parse(&toml, "taut_sheet", "taut-sheet").expect("taut sheet")
+}
+
+/// The deepest triangle's depth inside the first collider's true surface
+/// (negative: its gap), and of the triangles reaching inside it, the largest
+/// edge length over the same edge at the starting spacing (the length the
+/// radius offset is computed for; 0 if none reaches inside).
+fn deepest_face(sim: &mut Simulation) -> (f64, f64) {
+    let c = sim.colliders()[0].clone();
+    let centre = tela::DVec3::from_array(c.pose().translation);
+    let pos: Vec<tela::DVec3> =
+        sim.positions().unwrap().into_iter().map(|p| tela::DVec3::from_array(p) - centre).collect();
+    let f = sim.fabric();
+    let grid = |p: usize, q: usize| {
+        let (di, dj) = ((p % f.nx).abs_diff(q % f.nx) as f64, (p / f.nx).abs_diff(q / f.nx) as f64);
+        (di * f.dx).hypot(dj * f.dy)
+    };
+    let depths: Vec<([usize; 3], f64)> =
+        f.triangles().map(|t| (t, c.shape.triangle_depth(pos[t[0]], pos[t[1]], pos[t[2]]))).collect();
+    let deepest = depths.iter().map(|d| d.1).fold(f64::NEG_INFINITY, f64::max);
+    let stretch = depths
+        .iter()
+        .filter(|d| d.1 > 0.0)
+        .flat_map(|(t, _)| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .map(|(p, q)| (pos[p] - pos[q]).length() / grid(p, q))
+        .fold(0.0, f64::max);
+    (deepest, stretch)
+}
+
+/// Drape with stretched cells: the radius offset assumes cells at the
+/// starting spacing, so where the sphere stretches them further the faces
+/// between points dip into it; face contact keeps them out (offset off: faces
+/// alone), with no point inside and the sheet in contact with the sphere.
+pub fn drape_with_stretched_cells(make: Make) {
+    let (mut alone, ms_alone) = run(make, &taut_sheet(false, true), 40);
+    let (mut faces, ms_faces) = run(make, &taut_sheet(true, false), 40);
+    let worst = |ms: &[FrameMetrics], f: fn(&FrameMetrics) -> f64| ms.iter().map(f).fold(0.0, f64::max);
+    let (alone_face, alone_point) =
+        (worst(&ms_alone, |m| m.max_face_depth_m), worst(&ms_alone, |m| m.max_point_depth_m));
+    let (faces_face, faces_point) =
+        (worst(&ms_faces, |m| m.max_face_depth_m), worst(&ms_faces, |m| m.max_point_depth_m));
+    let (_, stretch) = deepest_face(&mut alone);
+    // Faces touch the sphere between the points (the points stand off it by the cells' sag).
+    let (faces_end, _) = deepest_face(&mut faces);
+    let offset = alone.colliders()[0].contact.offset;
+    println!(
+        "taut sheet, 40 frames: radius offset alone ({offset:.3e} m): max face depth {alone_face:.3e} m, max point \
+         depth {alone_point:.3e} m, dipping cells' edges up to {stretch:.3} x the spacing; faces (offset off): max \
+         face depth {faces_face:.3e} m, max point depth {faces_point:.3e} m, face gap at the end {:.3e} m",
+        -faces_end
+    );
+    // The offset run must fail the face bound by far, for the reason the offset
+    // does not cover: its dipping cells are wider than the spacing.
+    assert!(alone_face > 100.0 * FACE_TOL_M, "the offset alone keeps faces within {alone_face} m");
+    assert_eq!(alone_point, 0.0, "the offset alone keeps the points out");
+    assert!(stretch > 1.0, "the dipping cells are stretched beyond the spacing: {stretch}");
+    for m in &ms_faces {
+        assert!(m.max_face_depth_m <= FACE_TOL_M, "frame {}: face depth {}", m.frame, m.max_face_depth_m);
+        assert_eq!(m.max_point_depth_m, 0.0, "frame {}", m.frame);
+    }
+    assert!(-faces_end < FACE_TOL_M, "the sheet ends {} m from the sphere: it must rest on it", -faces_end);
+}
