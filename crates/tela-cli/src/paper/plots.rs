@@ -74,6 +74,8 @@ pub struct Panel {
     pub legend: SeriesLabelPosition,
     /// The x axis range, if not fitted to the data.
     pub x_range: Option<(f64, f64)>,
+    /// The y axis range, if not fitted to the data.
+    pub y_range: Option<(f64, f64)>,
 }
 
 impl Panel {
@@ -89,6 +91,7 @@ impl Panel {
             y_floor: None,
             legend: SeriesLabelPosition::UpperRight,
             x_range: None,
+            y_range: None,
         }
     }
 }
@@ -142,7 +145,7 @@ fn y_of(p: &Panel, y: f64) -> f64 {
 /// The axis range that holds every point (and rule) of the panel.
 fn extent(p: &Panel, x_axis: bool) -> (f64, f64) {
     let scale = if x_axis { p.x_scale } else { p.y_scale };
-    if let (true, Some(r)) = (x_axis, p.x_range) {
+    if let Some(r) = if x_axis { p.x_range } else { p.y_range } {
         return r;
     }
     let mut vals: Vec<f64> = Vec::new();
