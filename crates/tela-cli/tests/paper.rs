@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The tables the report must show, each with its CSV.
-const TABLES: [&str; 10] = [
+const TABLES: [&str; 12] = [
     "exp1_snapshots.csv",
     "exp1_whole_run.csv",
     "exp2_snapshots.csv",
@@ -17,12 +17,14 @@ const TABLES: [&str; 10] = [
     "exp4_cpu_gpu.csv",
     "exp5_dt_sweep.csv",
     "exp6_radius_offset.csv",
+    "exp7_faces.csv",
+    "exp7_rod_sweep.csv",
     "wall_time.csv",
     // Behind the plots, not shown as tables: checked below.
     "exp3_fps_runs.csv",
 ];
 
-const FILES: [&str; 15] = [
+const FILES: [&str; 23] = [
     "report.md",
     "summary.json",
     "exp1_paper-static_reflect.csv",
@@ -38,9 +40,17 @@ const FILES: [&str; 15] = [
     "exp5_dt_sweep.png",
     "exp6_offset_depth.png",
     "exp3_fps_runs.csv",
+    "exp7_paper-static_faces.csv",
+    "exp7_paper-moving_points.csv",
+    "exp7_paper-moving_faces.csv",
+    "exp7_faces_depth.png",
+    "exp7_paper-static_faces.png",
+    "exp7_paper-moving_faces.png",
+    "rod-sweep-points.png",
+    "rod-sweep-faces.png",
 ];
 
-const VERDICTS: [&str; 7] = [
+const VERDICTS: [&str; 8] = [
     "ray_sphere_keeps_points_outside",
     "reflect_lets_moving_sphere_through",
     "reflect_static_at_paper_dt",
@@ -48,6 +58,7 @@ const VERDICTS: [&str; 7] = [
     "radius_offset_keeps_faces_outside",
     "ray_sphere_cost",
     "gpu_vs_cpu",
+    "faces_keep_faces_outside",
 ];
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -333,6 +344,25 @@ fn check_verdicts(dir: &Path, summary: &Value, md: &str) {
     };
     assert_eq!(outcome("radius_offset_keeps_faces_outside"), expect);
 
+    // Face contact, from experiment 7's per-frame CSVs (the faces runs) and its table.
+    let tol = num(&v["faces_keep_faces_outside"]["figures"]["face_tolerance_m"], "face_tolerance_m");
+    let faces = Csv::load(&dir.join("exp7_faces.csv"));
+    let mut all_out = true;
+    for scene in ["paper-static", "paper-moving"] {
+        let per_frame = Csv::load(&dir.join(format!("exp7_{scene}_faces.csv")));
+        let (face, point) = (per_frame.column_max("max_face_depth_m"), per_frame.column_max("max_point_depth_m"));
+        all_out &= face <= tol && point == 0.0;
+        let figures = &v["faces_keep_faces_outside"]["figures"][scene];
+        same(num(&figures["faces_max_face_depth_m"], "faces_max_face_depth_m"), face, "faces_max_face_depth_m");
+        let row = |contact: &str| faces.rows_where("scene", scene).find(|&r| faces.text(r, "contact") == contact);
+        let r = row("faces").unwrap_or_else(|| panic!("exp7_faces.csv has no faces row for {scene}"));
+        same(faces.num(r, "max_face_depth_m"), face, "exp7_faces.csv max_face_depth_m");
+        let r = row("points + offset").unwrap_or_else(|| panic!("exp7_faces.csv: no points + offset row for {scene}"));
+        let offset = num(&figures["offset_max_face_depth_m"], "offset_max_face_depth_m");
+        same(faces.num(r, "max_face_depth_m"), offset, "offset_max_face_depth_m");
+    }
+    assert_eq!(outcome("faces_keep_faces_outside"), if all_out { "holds" } else { "fails" });
+
     // Frames per second, from the runs behind the plots.
     let runs3 = Csv::load(&dir.join("exp3_fps_runs.csv"));
     assert!(close(fig("ray_sphere_cost", "reflect_fps_mean"), mean_run_fps(&runs3, "reflect"), 1e-5));
@@ -418,7 +448,7 @@ fn paper_quick_writes_a_report_whose_figures_are_the_csvs() {
 
     // Every table in the report is its CSV, and summary.json holds the same rows.
     let tables = report_tables(&md);
-    for f in &TABLES[..9] {
+    for f in &TABLES[..TABLES.len() - 1] {
         let md_rows = tables.get(*f).unwrap_or_else(|| panic!("report.md has no table for {f}"));
         let csv = Csv::load(&dir.join(f));
         check_table_matches_csv(f, md_rows, &csv);

@@ -8,11 +8,14 @@
 //! 5. `paper-static` at time steps from the paper's up to near the stable
 //!    limit, the same simulated time per frame, both responses.
 //! 6. `paper-static`, ray-sphere with the radius offset switched off.
+//! 7. Face contact (docs/physics.md §9): `paper-static` and `paper-moving`
+//!    with points only, points and the radius offset, and faces; `rod-sweep`
+//!    with points only and with faces, to the frame after the rod's pass.
 
 use indicatif::ProgressBar;
 
 use tela::estimate_stability as estimate;
-use tela::{scene_colliders, Fabric, Response, Scene, StabilityEstimate};
+use tela::{scene_colliders, Fabric, Motion, Response, Scene, StabilityEstimate};
 
 use super::settings::{Settings, Windows};
 use super::simulate::{time_windows, trace, Timing, Trace, Worst};
@@ -22,7 +25,7 @@ use crate::Failure;
 /// What every experiment shares.
 pub struct Ctx<'a> {
     pub settings: &'a Settings,
-    /// The solver of experiments 1, 2, 3, 5 and 6.
+    /// The solver of experiments 1, 2, 3, 5, 6 and 7.
     pub backend: Backend,
     pub bar: &'a ProgressBar,
 }
@@ -76,11 +79,12 @@ pub fn compare(ctx: &Ctx, preset: &'static str, frames: &[u64]) -> Result<Compar
     Ok(Comparison { preset, frames: frames.to_vec(), reflect, ray_sphere })
 }
 
-/// Experiment 6: ray-sphere on `paper-static` without the radius offset.
+/// Experiment 6: ray-sphere on `paper-static` without the radius offset
+/// (with a snapshot of the last frame: experiment 7's pictures).
 pub fn no_offset(ctx: &Ctx) -> Result<Trace, Failure> {
     let frames = ctx.settings.static_run_frames();
     ctx.phase(&format!("paper-static, ray-sphere, radius offset off, {frames} frames"));
-    let t = trace(&scene_with("paper-static", Response::RaySphere, false)?, ctx.backend, frames, &[], ctx.bar)?;
+    let t = trace(&scene_with("paper-static", Response::RaySphere, false)?, ctx.backend, frames, &[frames], ctx.bar)?;
     if let Some(e) = &t.blew_up {
         return Err(Failure::Run(format!("paper-static without the radius offset: {e}")));
     }
@@ -257,4 +261,130 @@ pub fn sweep_frames(settings: &Settings) -> u64 {
     let base_substeps = 400;
     let runs = settings.sweep_substeps.iter().filter(|&&n| n != base_substeps).count() as u64;
     2 * runs * settings.static_run_frames()
+}
+
+/// Experiment 7: how the cloth meets the sphere (ray-sphere response throughout).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contact {
+    /// Points only, the radius offset off.
+    Points,
+    /// Points only with the radius offset (the paper's method, experiments 1 and 2).
+    Offset,
+    /// Face contact with the radius offset off: the faces alone keep the cloth out,
+    /// and the cloth rests on the true radius rather than on r + o.
+    Faces,
+}
+
+impl Contact {
+    pub const ALL: [Contact; 3] = [Contact::Points, Contact::Offset, Contact::Faces];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Contact::Points => "points",
+            Contact::Offset => "points + offset",
+            Contact::Faces => "faces",
+        }
+    }
+}
+
+/// `preset` with ray-sphere and `contact`, validated again.
+pub fn contact_scene(preset: &str, contact: Contact) -> Result<Scene, Failure> {
+    let mut s = scene_with(preset, Response::RaySphere, contact == Contact::Offset)?;
+    s.set_faces_all(contact == Contact::Faces);
+    Ok(Scene::parse(&s.to_toml(), &format!("{preset} ({})", contact.name()), &s.name)?)
+}
+
+/// One variant's run, and the experiment whose run it is, if it is reused.
+pub struct ContactRun {
+    pub contact: Contact,
+    pub trace: Trace,
+    pub from: Option<u32>,
+}
+
+/// Experiment 7 on one paper scene: every contact, in [`Contact::ALL`]'s order.
+pub struct FaceScene {
+    pub preset: &'static str,
+    pub runs: Vec<ContactRun>,
+}
+
+impl FaceScene {
+    pub fn run(&self, c: Contact) -> &ContactRun {
+        self.runs.iter().find(|r| r.contact == c).expect("every contact ran")
+    }
+}
+
+/// `rod-sweep` at the frame after the rod's pass, points only and with faces.
+pub struct RodSweep {
+    pub frame: u64,
+    pub points: Trace,
+    pub faces: Trace,
+}
+
+pub struct Faces {
+    pub scenes: Vec<FaceScene>,
+    pub rod: RodSweep,
+}
+
+/// The first frame that ends after `rod-sweep`'s rod stopped: its last key
+/// time over the frame time, rounded up, plus one.
+pub fn rod_sweep_frame() -> Result<u64, Failure> {
+    let s = Scene::load("rod-sweep")?;
+    let frame_s = s.solver.dt_s * s.solver.substeps as f64;
+    let last = s.resolved_colliders().iter().find_map(|(_, c)| match &c.motion {
+        Motion::Keyframes { times_s, .. } => times_s.last().copied(),
+        _ => None,
+    });
+    let last = last.ok_or_else(|| Failure::Run("rod-sweep: its rod has no keyframes".into()))?;
+    // A key time on a frame's end is reached at that frame (up to rounding of the quotient).
+    Ok((last / frame_s - 1e-9).ceil().max(0.0) as u64 + 1)
+}
+
+/// Frames experiment 7 will simulate (the rest are experiments 1, 2 and 6's runs).
+pub fn faces_frames(settings: &Settings) -> Result<u64, Failure> {
+    Ok(settings.static_run_frames() + 2 * settings.moving_run_frames() + 2 * rod_sweep_frame()?)
+}
+
+fn traced(ctx: &Ctx, scene: &Scene, what: &str, frames: u64) -> Result<Trace, Failure> {
+    ctx.phase(&format!("{what}, {frames} frames"));
+    let t = trace(scene, ctx.backend, frames, &[frames], ctx.bar)?;
+    if let Some(e) = &t.blew_up {
+        return Err(Failure::Run(format!("{what}: {e}")));
+    }
+    Ok(t)
+}
+
+/// Experiment 7: reuses experiment 6's run (`paper-static`, points) and
+/// experiments 1 and 2's ray-sphere runs (points + offset): the same scenes
+/// and frames.
+pub fn faces(ctx: &Ctx, exp1: &Comparison, no_offset: &Trace, exp2: &Comparison) -> Result<Faces, Failure> {
+    let mut scenes = Vec::new();
+    for (exp, k, points) in [(exp1, 1, Some(no_offset)), (exp2, 2, None)] {
+        let frames = exp.ray_sphere.metrics.len() as u64;
+        let mut runs = Vec::new();
+        for c in Contact::ALL {
+            let reused = match c {
+                Contact::Points => points.map(|t| (t.clone(), 6)),
+                Contact::Offset => Some((exp.ray_sphere.clone(), k)),
+                Contact::Faces => None,
+            };
+            let (trace, from) = match reused {
+                Some((t, k)) => (t, Some(k)),
+                None => (
+                    traced(ctx, &contact_scene(exp.preset, c)?, &format!("{}, {}", exp.preset, c.name()), frames)?,
+                    None,
+                ),
+            };
+            runs.push(ContactRun { contact: c, trace, from });
+        }
+        scenes.push(FaceScene { preset: exp.preset, runs });
+    }
+    let frame = rod_sweep_frame()?;
+    let rod = |faces: bool| {
+        let mut s = Scene::load("rod-sweep")?;
+        s.set_faces_all(faces);
+        let what = if faces { "rod-sweep, faces" } else { "rod-sweep, points" };
+        traced(ctx, &Scene::parse(&s.to_toml(), what, &s.name)?, what, frame)
+    };
+    let rod = RodSweep { frame, points: rod(false)?, faces: rod(true)? };
+    Ok(Faces { scenes, rod })
 }

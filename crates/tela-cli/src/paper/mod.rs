@@ -3,7 +3,7 @@
 //! 1. Check `--out` and `--backend`; open a staging directory beside `--out`.
 //! 2. Run the experiments ([`experiments`]): static and moving sphere with
 //!    both responses, the radius offset off, frames per second, CPU vs GPU,
-//!    and the time-step sweep; draw the snapshots ([`pictures`]).
+//!    the time-step sweep, and face contact; draw the snapshots ([`pictures`]).
 //! 3. Judge the claims from the figures ([`verdicts`]).
 //! 4. Write the CSVs, plots, report.md and summary.json ([`report`]) into the
 //!    staging directory, then rename it to `--out`: an interrupted run leaves
@@ -65,7 +65,7 @@ impl Backends {
             }),
         }
     }
-    /// The solver of experiments 1, 2, 3, 5 and 6.
+    /// The solver of experiments 1, 2, 3, 5, 6 and 7.
     fn main(self) -> Backend {
         match self {
             Backends::One(kind) => Backend(kind),
@@ -188,7 +188,8 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
         + 2 * settings.moving_run_frames()
         + 2 * settings.fps.total_frames()
         + gpu_frames
-        + experiments::sweep_frames(settings);
+        + experiments::sweep_frames(settings)
+        + experiments::faces_frames(settings)?;
     if backends == Backends::One(BackendKind::Gpu) && adapter.is_cpu_device() {
         eprintln!(
             "paper: warning: --backend gpu on a CPU device runs every experiment's {total} frames through software \
@@ -211,6 +212,9 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
     let exp2 = experiments::compare(&ctx, "paper-moving", &settings.moving_frames)?;
     phase("experiment 2: paper-moving, both responses", t);
     let t = Instant::now();
+    let faces = experiments::faces(&ctx, &exp1, &no_offset, &exp2)?;
+    phase("experiment 7: face contact", t);
+    let t = Instant::now();
     let fps = experiments::fps(&ctx)?;
     phase("experiment 3: frames per second", t);
     let t = Instant::now();
@@ -230,14 +234,17 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
 
     let t = Instant::now();
     bar.set_message("drawing the snapshots");
-    let (pictures1, pictures2) =
+    let (pictures1, pictures2, pictures7) =
         match tela_render::Renderer::headless(settings.panel.0, settings.panel.1).map_err(|e| e.to_string()) {
-            Ok(mut renderer) => {
-                (pictures::draw(&mut renderer, &exp1, "exp1", dir), pictures::draw(&mut renderer, &exp2, "exp2", dir))
-            }
-            Err(why) => (Err(why.clone()), Err(why)),
+            Ok(mut renderer) => (
+                pictures::draw(&mut renderer, &exp1, "exp1", dir),
+                pictures::draw(&mut renderer, &exp2, "exp2", dir),
+                pictures::faces(&mut renderer, &faces, dir),
+            ),
+            Err(why) => (Err(why.clone()), Err(why.clone()), Err(why)),
         };
-    for why in [&pictures1, &pictures2].into_iter().filter_map(|p| p.as_ref().err()) {
+    let failed = [pictures1.as_ref().err(), pictures2.as_ref().err(), pictures7.as_ref().err()];
+    for why in failed.into_iter().flatten() {
         bar.suspend(|| eprintln!("paper: warning: pictures not drawn: {why}"));
     }
     phase("pictures", t);
@@ -250,6 +257,7 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
         fps: &fps,
         gpu: &gpu,
         sweep: &sweep,
+        faces: &faces,
         gpu_is_cpu_device: adapter.is_cpu_device(),
     });
     let command = format!(
@@ -271,8 +279,10 @@ fn run_all(args: &PaperArgs, backends: Backends, settings: &Settings, dir: &Path
         fps,
         gpu,
         sweep,
+        faces,
         pictures1,
         pictures2,
+        pictures7,
         verdicts,
         phases,
         started_utc,

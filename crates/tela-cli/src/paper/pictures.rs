@@ -1,13 +1,17 @@
 //! Snapshots of experiments 1 and 2 like the paper's Tables 3 and 4: at each
 //! frame, both responses from the front and from the back, side by side, all
-//! seen by the same cameras (framed on the scene at rest).
+//! seen by the same cameras (framed on the scene at rest). Experiment 7's:
+//! close-ups of each contact variant where point contact lets a face dip
+//! deepest, and `rod-sweep` after the rod's pass.
 
 use std::path::Path;
 
-use tela::{scene_colliders, Fabric, Response};
-use tela_render::{compose_side_by_side, save_png, scene_bounds, Camera, ComposeStyle, Renderer, Snapshot, View};
+use tela::{scene_colliders, DVec3, Fabric, Response, Shape};
+use tela_render::{
+    compose_side_by_side, save_png, scene_bounds, Bounds, Camera, ColliderShape, ComposeStyle, Renderer, Snapshot, View,
+};
 
-use super::experiments::Comparison;
+use super::experiments::{Comparison, Contact, FaceScene, Faces};
 
 /// Draws one PNG per snapshot frame of `exp` into `dir`, named
 /// `{prefix}_frame_NNNN.png`; returns `(frame, file name)` of each.
@@ -29,16 +33,135 @@ pub fn draw(renderer: &mut Renderer, exp: &Comparison, prefix: &str, dir: &Path)
                 panels.push((format!("{}, frame {frame}, {}", r.name(), view.name()), img));
             }
         }
-        // Labels fit their panel: 8 pixels per character at `scale`.
-        let longest = panels.iter().map(|(l, _)| l.len() as u32).max().unwrap_or(1).max(1);
-        let (w, h) = renderer.size();
-        let scale = (h / 240).max(2).min(w / (8 * longest)).max(1);
-        let picture = compose_side_by_side(&panels, &ComposeStyle { scale, ..ComposeStyle::default() });
         let name = format!("{prefix}_frame_{frame:04}.png");
-        save_png(&picture, &dir.join(&name)).map_err(|e| e.to_string())?;
+        save(renderer, &panels, &dir.join(&name))?;
         files.push((frame, name));
     }
     Ok(files)
+}
+
+/// Composes labelled panels side by side into the PNG at `path`.
+fn save(renderer: &Renderer, panels: &[(String, image::RgbaImage)], path: &Path) -> Result<(), String> {
+    // Labels fit their panel: 8 pixels per character at `scale`.
+    let longest = panels.iter().map(|(l, _)| l.len() as u32).max().unwrap_or(1).max(1);
+    let (w, h) = renderer.size();
+    let scale = (h / 240).max(2).min(w / (8 * longest)).max(1);
+    let picture = compose_side_by_side(panels, &ComposeStyle { scale, ..ComposeStyle::default() });
+    save_png(&picture, path).map_err(|e| e.to_string())
+}
+
+/// Experiment 7's pictures: file name and what it shows.
+pub type Captioned = Vec<(String, String)>;
+
+/// Structural cells between the close-up's eye and the face it looks at:
+/// about five cells show across the picture (35 deg field of view).
+const CLOSE_UP_CELLS: f64 = 8.0;
+
+/// Draws experiment 7's pictures into `dir`: per paper scene, the three
+/// contacts at the last frame, seen by one close-up camera; and `rod-sweep`
+/// with points only and with faces, one picture each.
+pub fn faces(renderer: &mut Renderer, f: &Faces, dir: &Path) -> Result<Captioned, String> {
+    let mut files = Vec::new();
+    for sc in &f.scenes {
+        let (cam, depth) = close_up(sc)?;
+        let mut panels = Vec::new();
+        for c in Contact::ALL {
+            let t = &sc.run(c).trace;
+            let Some((frame, snap)) = t.snapshots.last() else {
+                return Err(format!("{} ({}) has no snapshot", sc.preset, c.name()));
+            };
+            panels.push((format!("{}, frame {frame}", c.name()), render(renderer, snap, &cam)?));
+        }
+        let name = format!("exp7_{}_faces.png", sc.preset);
+        save(renderer, &panels, &dir.join(&name))?;
+        let what = format!(
+            "Close-up of {} at the last frame (points, points + offset, faces), seen along the sphere's normal at \
+             the face that dips deepest with points only ({depth:.3e} m inside r): the sphere shows through where \
+             faces are inside it",
+            sc.preset
+        );
+        files.push((name, what));
+    }
+    let rod = &f.rod;
+    let cam = rod_camera(rod.points.snapshots.last().map(|s| &s.1), renderer.aspect())?;
+    for (t, label, name) in
+        [(&rod.points, "points", "rod-sweep-points.png"), (&rod.faces, "faces", "rod-sweep-faces.png")]
+    {
+        let Some((frame, snap)) = t.snapshots.last() else {
+            return Err(format!("rod-sweep ({label}) has no snapshot"));
+        };
+        let panel = (format!("rod-sweep: {label}, frame {frame}"), render(renderer, snap, &cam)?);
+        save(renderer, &[panel], &dir.join(name))?;
+        files.push((
+            name.to_string(),
+            format!("The rod-sweep curtain with {label} at frame {frame}, after the rod's pass"),
+        ));
+    }
+    Ok(files)
+}
+
+fn v64(p: &[f32; 3]) -> DVec3 {
+    DVec3::from_array(p.map(f64::from))
+}
+
+/// The sphere in a snapshot: centre and true radius.
+fn sphere_of(snap: &Snapshot) -> Option<(DVec3, f64)> {
+    snap.colliders.iter().find_map(|c| match c {
+        ColliderShape::Sphere { center, radius } => Some((v64(center), *radius as f64)),
+        _ => None,
+    })
+}
+
+/// A camera looking along the sphere's normal at the deepest face of the
+/// points-only run's last frame, from [`CLOSE_UP_CELLS`] cells out; and that
+/// face's depth inside r.
+fn close_up(sc: &FaceScene) -> Result<(Camera, f64), String> {
+    let t = &sc.run(Contact::Points).trace;
+    let snap = t.snapshots.last().map(|s| &s.1).ok_or_else(|| format!("{}: no snapshot", sc.preset))?;
+    let (c, r) = sphere_of(snap).ok_or_else(|| format!("{}: no sphere", sc.preset))?;
+    let pos: Vec<DVec3> = snap.positions.iter().map(|p| v64(p) - c).collect();
+    let sphere = Shape::Sphere { radius: r };
+    let (depth, at) = snap
+        .mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, q] = t.map(|i| pos[i as usize]);
+            let (d, w) = sphere.triangle_deepest(a, b, q);
+            (d, a * w[0] + b * w[1] + q * w[2])
+        })
+        .max_by(|x, y| x.0.total_cmp(&y.0))
+        .ok_or_else(|| format!("{}: no triangle", sc.preset))?;
+    let n = at.try_normalize().unwrap_or(DVec3::Y);
+    let target = c + n * r;
+    let spacing = Fabric::from_scene(&t.scene).structural_rest_m();
+    let eye = target + n * (CLOSE_UP_CELLS * spacing);
+    Ok((Camera::look_at(eye.as_vec3(), target.as_vec3()), depth))
+}
+
+/// The three-quarter view framed on the rod at its start and at `snap`,
+/// with a quarter of the rod's length around it: the curtain's bulge fills the picture.
+fn rod_camera(snap: Option<&Snapshot>, aspect: f32) -> Result<Camera, String> {
+    let snap = snap.ok_or("rod-sweep: no snapshot")?;
+    let scene = tela::Scene::load("rod-sweep").map_err(|e| e.to_string())?;
+    let fabric = Fabric::from_scene(&scene);
+    let start =
+        Snapshot::from_fabric(&fabric, &fabric.rest_positions, &scene_colliders(&scene, fabric.structural_rest_m()));
+    let mut b = Bounds::EMPTY;
+    for s in [&start, snap] {
+        for c in &s.colliders {
+            if let ColliderShape::Capsule { a, b: e, .. } = c {
+                let (a, e) = (v64(a).as_vec3(), v64(e).as_vec3());
+                let margin = 0.25 * (e - a).length();
+                b.include_sphere(a, margin);
+                b.include_sphere(e, margin);
+            }
+        }
+    }
+    if b.is_empty() {
+        return Err("rod-sweep: no capsule".into());
+    }
+    Ok(Camera::framing(View::Default, &b, aspect))
 }
 
 fn render(renderer: &mut Renderer, snap: &Snapshot, cam: &Camera) -> Result<image::RgbaImage, String> {

@@ -9,13 +9,13 @@ use std::path::Path;
 
 use tela::{Response, Scene};
 
-use super::experiments::{Adapter, Comparison, Fps, GpuVsCpu, Sweep};
+use super::experiments::{Adapter, Comparison, Contact, FaceScene, Faces, Fps, GpuVsCpu, Sweep};
 use super::plots::{self, Panel, Rule, Scale, Series, COLORS};
 use super::settings::Settings;
 use super::simulate::{Timing, Trace};
 use super::table::{Cell, Table};
 use super::tables;
-use super::verdicts::{m, run_means, stats, Verdict};
+use super::verdicts::{m, offset_of, run_means, stats, Verdict, FACE_TOL_M};
 use crate::{io_failure, Failure};
 
 /// Picture files `(frame, name)` per snapshot frame, or why none were drawn.
@@ -35,9 +35,12 @@ pub struct Results {
     pub fps: Fps,
     pub gpu: GpuVsCpu,
     pub sweep: Sweep,
+    pub faces: Faces,
     /// Picture files per snapshot frame, or why none were drawn.
     pub pictures1: Pictures,
     pub pictures2: Pictures,
+    /// Experiment 7's pictures `(file, what it shows)`, or why none were drawn.
+    pub pictures7: Result<Vec<(String, String)>, String>,
     pub verdicts: Vec<Verdict>,
     /// Wall time of each phase, in s.
     pub phases: Vec<(String, f64)>,
@@ -160,6 +163,30 @@ fn offset_plot(with: &Trace, without: &Trace) -> Panel {
         let pts = t.metrics.iter().map(|m| (m.frame as f64, 1e3 * m.max_face_depth_m)).collect();
         p.series.push(Series::line(label, COLORS[k + 1], pts));
     }
+    p
+}
+
+/// Experiment 7: face depth of each contact over the run, one panel per scene.
+fn faces_plot(sc: &FaceScene, floor: f64) -> Panel {
+    let mut p = Panel::new(
+        format!("{}: deepest face inside r", sc.preset),
+        "frame",
+        format!("max face depth inside r (m); 0 drawn at {floor:.0e}"),
+    );
+    p.y_scale = Scale::Log;
+    p.y_floor = Some(floor);
+    p.legend = SeriesLabelPosition::UpperRight;
+    for (k, r) in sc.runs.iter().enumerate() {
+        let pts = r.trace.metrics.iter().map(|m| (m.frame as f64, m.max_face_depth_m)).collect();
+        p.series.push(Series::line(r.contact.name(), COLORS[k], pts));
+    }
+    p.rules.push(Rule { label: format!("tolerance {FACE_TOL_M:.0e} m"), vertical: false, at: FACE_TOL_M });
+    let o = offset_of(&sc.run(Contact::Offset).trace);
+    p.rules.push(Rule { label: format!("radius offset o = {o:.2e} m"), vertical: false, at: o });
+    // A decade below the floor, so that a run at 0 shows as a line above the
+    // axis; two above the data, room for the legend.
+    let top = p.series.iter().flat_map(|s| s.points.iter().map(|q| q.1)).fold(o, f64::max);
+    p.y_range = Some((floor / 10.0, 10f64.powf(top.log10().ceil() + 2.0)));
     p
 }
 
@@ -308,6 +335,88 @@ impl Writer {
         Ok(s)
     }
 
+    /// Experiment 7: face contact.
+    fn faces(&mut self, r: &Results) -> Result<String, Failure> {
+        let f = &r.faces;
+        let t = tables::faces(f);
+        self.table(&t, "experiment 7: face depth and cost of each contact")?;
+        let rod = tables::rod_sweep(f);
+        self.table(&rod, "experiment 7: rod-sweep, the rod and the curtain after the pass")?;
+        let mut csvs = Vec::new();
+        for sc in &f.scenes {
+            for run in &sc.runs {
+                let name = match run.from {
+                    Some(6) => "exp6_paper-static_ray-sphere_no-offset.csv".to_string(),
+                    Some(k) => format!("exp{k}_{}_ray-sphere.csv", sc.preset),
+                    None => {
+                        let name = format!("exp7_{}_{}.csv", sc.preset, run.contact.name().replace(" + ", "-"));
+                        let what = format!("experiment 7: every frame of {}, {}", sc.preset, run.contact.name());
+                        self.files.write(&name, &what, &run.trace.csv())?;
+                        name
+                    }
+                };
+                csvs.push(format!("[`{name}`]({name}) ({}, {})", sc.preset, run.contact.name()));
+            }
+        }
+        let floor = 1e-9;
+        let plot = "exp7_faces_depth.png";
+        let panels: Vec<Panel> = f.scenes.iter().map(|sc| faces_plot(sc, floor)).collect();
+        self.files.plot(plot, "experiment 7: face depth over time of each contact (log axis)", SWEEP, &panels)?;
+
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "The faces between the points, with three contacts (docs/physics.md §9), all with the ray-sphere \
+             response: **points**, point contact with the radius offset off; **points + offset**, the paper's \
+             method (experiments 1 and 2's runs); **faces**, face-aware contact (`faces = true`) with the radius \
+             offset off, so the faces alone keep the cloth out and it rests on the true radius r, not on r + o. \
+             The same frames as experiments 1 and 2, on the {} solver. A face is out when its depth is at most {} \
+             (the face tests' tolerance). Steps/s are of the traced runs (per-frame metrics and read-backs \
+             included), one run each, so they carry this machine's run-to-run noise.\n",
+            f.scenes[0].run(Contact::Faces).trace.solver.backend,
+            m(FACE_TOL_M)
+        );
+        let _ = writeln!(s, "{}", t.markdown());
+        let _ = writeln!(
+            s,
+            "![face depth of each contact]({plot})\n\nOn the log axis a depth of 0 is drawn at {floor:.0e} m.\n"
+        );
+        let _ = writeln!(s, "(data: {}: one row per frame)\n", csvs.join(", "));
+        let (rod_z, points_z) = tables::rod_and_curtain_z(&f.rod.points);
+        let (_, faces_z) = tables::rod_and_curtain_z(&f.rod.faces);
+        let side = |z: f64| {
+            if z > rod_z {
+                "ahead of the rod: carried by it"
+            } else {
+                "behind the rod: it passed between the points"
+            }
+        };
+        let _ = writeln!(
+            s,
+            "`rod-sweep` (a 1 cm capsule driven through the curtain at 10 m/s, one cell per step) at frame {}, the \
+             first frame that ends after the rod stopped: its axis is at z = {} m; the curtain's furthest point is \
+             at z = {} m with points only ({}) and at z = {} m with faces ({}).\n",
+            f.rod.frame,
+            super::table::sig4(rod_z),
+            super::table::sig4(points_z),
+            side(points_z),
+            super::table::sig4(faces_z),
+            side(faces_z)
+        );
+        let _ = writeln!(s, "{}", rod.markdown());
+        match &r.pictures7 {
+            Ok(files) => {
+                for (name, what) in files {
+                    let _ = writeln!(s, "![{name}]({name})\n\n{what}.\n");
+                }
+            }
+            Err(why) => {
+                let _ = writeln!(s, "Pictures were not drawn: {why}\n");
+            }
+        }
+        Ok(s)
+    }
+
     /// Experiment 3.
     fn fps(&mut self, f: &Fps) -> Result<String, Failure> {
         let (t, runs) = tables::fps_tables(f);
@@ -443,7 +552,7 @@ fn header(r: &Results, total_s: f64) -> String {
     }
     let _ = writeln!(
         s,
-        "- Solvers: `--backend {}`: experiments 1, 2, 3, 5 and 6 ran on the {} solver ({}); state in f32 with \
+        "- Solvers: `--backend {}`: experiments 1, 2, 3, 5, 6 and 7 ran on the {} solver ({}); state in f32 with \
          two-float (compensated) positions and velocities, metrics computed in f64.",
         r.backend, r.exp1.reflect.solver.backend, r.exp1.reflect.solver.device
     );
@@ -491,12 +600,16 @@ pub fn write(dir: &Path, r: &Results, total_s: f64) -> Result<Vec<(String, Strin
             w.files.add(file, &format!("{name}: both responses at frame {f}, front and back"));
         }
     }
+    for (file, what) in r.pictures7.iter().flatten() {
+        w.files.add(file, &format!("experiment 7: {what}"));
+    }
     let exp1 = w.comparison(1, &r.exp1, "exp1", &r.pictures1)?;
     let exp2 = w.comparison(2, &r.exp2, "exp2", &r.pictures2)?;
     let offset = w.offset(r)?;
     let fps = w.fps(&r.fps)?;
     let gpu = w.gpu(&r.gpu)?;
     let sweep = w.sweep(&r.sweep)?;
+    let faces = w.faces(r)?;
     let mut wall = Table::new("wall_time.csv", &["phase", "wall_s"]);
     for (phase, secs) in &r.phases {
         wall.push(vec![Cell::text(phase.as_str()), Cell::Num(*secs)]);
@@ -514,6 +627,7 @@ pub fn write(dir: &Path, r: &Results, total_s: f64) -> Result<Vec<(String, Strin
         ("Experiment 4: ray-sphere on the CPU vs the GPU (paper Fig. 10)", gpu),
         ("Experiment 5: why reflect failed on the paper's static sphere (beyond the paper)", sweep),
         ("Experiment 6: the radius offset on vs off (paper section 6.2)", offset),
+        ("Experiment 7: face contact keeps the faces out (beyond the paper)", faces),
     ];
     for (title, body) in sections {
         let _ = writeln!(md, "\n## {title}\n\n{body}");
@@ -534,6 +648,42 @@ pub fn write(dir: &Path, r: &Results, total_s: f64) -> Result<Vec<(String, Strin
     let path = dir.join("report.md");
     std::fs::write(&path, md).map_err(|e| io_failure(&path, e))?;
     Ok(w.files.list)
+}
+
+fn faces_json(r: &Results) -> Value {
+    let f = &r.faces;
+    let scenes: Vec<Value> = f
+        .scenes
+        .iter()
+        .map(|sc| {
+            let runs: Vec<Value> = sc
+                .runs
+                .iter()
+                .map(|run| {
+                    json!({
+                        "contact": run.contact.name(),
+                        "frames": run.trace.metrics.len(),
+                        "radius_offset_m": offset_of(&run.trace),
+                        "from_experiment": run.from,
+                        "solver": run.trace.solver,
+                    })
+                })
+                .collect();
+            json!({ "scene": sc.preset, "runs": runs })
+        })
+        .collect();
+    let pictures = match &r.pictures7 {
+        Ok(list) => {
+            json!({ "drawn": true, "files": list.iter().map(|(n, w)| json!({"file": n, "what": w})).collect::<Vec<_>>() })
+        }
+        Err(why) => json!({ "drawn": false, "reason": why }),
+    };
+    json!({
+        "face_tolerance_m": FACE_TOL_M,
+        "scenes": scenes,
+        "rod_sweep_frame": f.rod.frame,
+        "pictures": pictures,
+    })
 }
 
 fn summary_json(r: &Results, total_s: f64, tables: Value, files: &[(String, String)]) -> Value {
@@ -592,6 +742,7 @@ fn summary_json(r: &Results, total_s: f64, tables: Value, files: &[(String, Stri
                 "above_stable_dt_s": r.sweep.above_stable,
             },
             "6_radius_offset": { "frames": r.no_offset.metrics.len() },
+            "7_faces": faces_json(r),
         },
         "tables": tables,
         "verdicts": verdicts,

@@ -81,6 +81,11 @@ impl Settings {
                 w(&self.gpu_on_cpu_device)
             ),
             format!("experiment 5: {} time steps, {} frames each", self.sweep_substeps.len(), self.static_run_frames()),
+            format!(
+                "experiment 7: experiments 1 and 2's frames ({} and {}), three contacts each",
+                self.static_run_frames(),
+                self.moving_run_frames()
+            ),
             format!("pictures: {} x {} pixels per panel", self.panel.0, self.panel.1),
         ]
     }

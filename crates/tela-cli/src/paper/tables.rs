@@ -3,10 +3,12 @@
 
 use tela::Response;
 
-use super::experiments::{Comparison, Fps, GpuRun, Sweep};
+use tela_render::ColliderShape;
+
+use super::experiments::{Comparison, Contact, Faces, Fps, GpuRun, Sweep};
 use super::simulate::{Timing, Trace};
 use super::table::{Cell, Table};
-use super::verdicts::{run_means, stats};
+use super::verdicts::{offset_of, run_means, stats, FACE_TOL_M};
 
 fn opt(v: Option<u64>) -> Cell {
     v.map_or(Cell::Empty, Cell::Int)
@@ -95,6 +97,80 @@ pub fn offset(with: &Trace, without: &Trace, offset_m: f64) -> Table {
             opt(w.face_depth_frame),
             Cell::Int(w.max_points_inside),
         ]);
+    }
+    t
+}
+
+/// Steps per second of a traced run (its per-frame metrics and read-backs included).
+pub fn steps_per_s(t: &Trace) -> f64 {
+    t.metrics.len() as f64 * t.scene.substeps() as f64 / t.wall_s
+}
+
+/// Experiment 7: each contact on each paper scene, worst frame and cost.
+pub fn faces(f: &Faces) -> Table {
+    let mut t = Table::new(
+        "exp7_faces.csv",
+        &[
+            "scene",
+            "contact",
+            "radius_offset_m",
+            "frames",
+            "max_face_depth_m",
+            "face_depth_frame",
+            "frames_face_above_tol",
+            "max_point_depth_m",
+            "max_points_inside",
+            "wall_s",
+            "steps_per_s",
+            "steps_per_s_vs_offset",
+            "run",
+        ],
+    );
+    for sc in &f.scenes {
+        let base = steps_per_s(&sc.run(Contact::Offset).trace);
+        for r in &sc.runs {
+            let (tr, w) = (&r.trace, r.trace.worst());
+            let above = tr.metrics.iter().filter(|m| m.max_face_depth_m > FACE_TOL_M).count() as u64;
+            t.push(vec![
+                Cell::text(sc.preset),
+                Cell::text(r.contact.name()),
+                Cell::Num(offset_of(tr)),
+                Cell::Int(w.frames),
+                Cell::Num(w.max_face_depth_m),
+                opt(w.face_depth_frame),
+                Cell::Int(above),
+                Cell::Num(w.max_point_depth_m),
+                Cell::Int(w.max_points_inside),
+                Cell::Num(tr.wall_s),
+                Cell::Num(steps_per_s(tr)),
+                Cell::Num(steps_per_s(tr) / base),
+                r.from.map_or(Cell::Empty, |k| Cell::text(format!("experiment {k}'s"))),
+            ]);
+        }
+    }
+    t
+}
+
+/// The rod's axis and the cloth's furthest point along the rod's motion
+/// (+z), in m, at a trace's last snapshot.
+pub fn rod_and_curtain_z(t: &Trace) -> (f64, f64) {
+    let Some((_, snap)) = t.snapshots.last() else {
+        return (f64::NAN, f64::NAN);
+    };
+    let rod = snap.colliders.iter().find_map(|c| match c {
+        ColliderShape::Capsule { a, b, .. } => Some(0.5 * (a[2] + b[2]) as f64),
+        _ => None,
+    });
+    let cloth = snap.positions.iter().map(|p| p[2] as f64).fold(f64::NEG_INFINITY, f64::max);
+    (rod.unwrap_or(f64::NAN), cloth)
+}
+
+/// Experiment 7's rod-sweep runs at the frame after the pass.
+pub fn rod_sweep(f: &Faces) -> Table {
+    let mut t = Table::new("exp7_rod_sweep.csv", &["contact", "frame", "rod_z_m", "cloth_max_z_m"]);
+    for (label, tr) in [("points", &f.rod.points), ("faces", &f.rod.faces)] {
+        let (rod, cloth) = rod_and_curtain_z(tr);
+        t.push(vec![Cell::text(label), Cell::Int(f.rod.frame), Cell::Num(rod), Cell::Num(cloth)]);
     }
     t
 }

@@ -6,7 +6,7 @@ use serde_json::{json, Value};
 
 use tela::Response;
 
-use super::experiments::{Comparison, Fps, GpuVsCpu, Sweep};
+use super::experiments::{Comparison, Contact, Faces, Fps, GpuVsCpu, Sweep};
 use super::simulate::{Timing, Trace};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -71,6 +71,7 @@ pub struct Inputs<'a> {
     pub fps: &'a Fps,
     pub gpu: &'a GpuVsCpu,
     pub sweep: &'a Sweep,
+    pub faces: &'a Faces,
     pub gpu_is_cpu_device: bool,
 }
 
@@ -83,6 +84,7 @@ pub fn all(i: &Inputs) -> Vec<Verdict> {
         offset_faces(i.exp1, i.no_offset),
         ray_sphere_cost(i.fps),
         gpu_vs_cpu(i.gpu, i.gpu_is_cpu_device),
+        faces_outside(i.faces),
     ]
 }
 
@@ -227,7 +229,7 @@ fn reflect_static_paper_dt(exp1: &Comparison) -> Verdict {
 }
 
 /// The radius offset the trace's sphere ran with (0 where the scene switched it off).
-fn offset_of(t: &Trace) -> f64 {
+pub fn offset_of(t: &Trace) -> f64 {
     let fabric = tela::Fabric::from_scene(&t.scene);
     tela::scene_colliders(&t.scene, fabric.structural_rest_m()).first().map_or(0.0, |c| c.contact.offset)
 }
@@ -380,6 +382,83 @@ fn offset_faces(exp1: &Comparison, off: &Trace) -> Verdict {
         }),
         paper: "section 6.2: penetration does not occur in the low-resolution cloth thanks to the radius offset",
         agrees_with_paper: Some(outcome == Outcome::Holds),
+    }
+}
+
+/// "No face inside", in m: the face tests' tolerance (crates/tela/tests/faces_common).
+pub const FACE_TOL_M: f64 = 1e-6;
+
+fn faces_outside(f: &Faces) -> Verdict {
+    let mut ok = true;
+    let mut points_dip = true;
+    let (mut parts, mut figures) = (Vec::new(), serde_json::Map::new());
+    for sc in &f.scenes {
+        let w = |c| sc.run(c).trace.worst();
+        let (pts, off, fc) = (w(Contact::Points), w(Contact::Offset), w(Contact::Faces));
+        let above: Vec<u64> = sc
+            .run(Contact::Faces)
+            .trace
+            .metrics
+            .iter()
+            .filter(|m| m.max_face_depth_m > FACE_TOL_M)
+            .map(|m| m.frame)
+            .collect();
+        ok &= above.is_empty() && fc.max_point_depth_m == 0.0;
+        points_dip &= pts.max_face_depth_m > FACE_TOL_M && off.max_face_depth_m > FACE_TOL_M;
+        let rate = |c| super::tables::steps_per_s(&sc.run(c).trace);
+        let (r_off, r_fc) = (rate(Contact::Offset), rate(Contact::Faces));
+        let part = format!(
+            "on {} over {} frames, faces (radius offset off) keep the max face depth at {} and the max point depth \
+             at {}{}; point contact lets faces dip {} (offset off) and {} (with the {} offset); faces run at {:.0} \
+             steps/s, {:.2} times the {:.0} steps/s of points + offset",
+            sc.preset,
+            fc.frames,
+            m(fc.max_face_depth_m),
+            m(fc.max_point_depth_m),
+            if above.is_empty() {
+                String::new()
+            } else {
+                format!(" (above {} at {} frames, first {})", m(FACE_TOL_M), above.len(), above[0])
+            },
+            m(pts.max_face_depth_m),
+            m(off.max_face_depth_m),
+            m(offset_of(&sc.run(Contact::Offset).trace)),
+            r_fc,
+            r_fc / r_off,
+            r_off
+        );
+        parts.push(part);
+        figures.insert(
+            sc.preset.to_string(),
+            json!({
+                "frames": fc.frames,
+                "faces_max_face_depth_m": fc.max_face_depth_m,
+                "faces_max_point_depth_m": fc.max_point_depth_m,
+                "faces_frames_above_tolerance": above.len(),
+                "points_max_face_depth_m": pts.max_face_depth_m,
+                "offset_max_face_depth_m": off.max_face_depth_m,
+                "faces_steps_per_s": r_fc,
+                "offset_steps_per_s": r_off,
+            }),
+        );
+    }
+    figures.insert("face_tolerance_m".into(), json!(FACE_TOL_M));
+    let outcome = if ok { Outcome::Holds } else { Outcome::Fails };
+    let mut statement = format!("Ray-sphere response: {}.", parts.join("; "));
+    if ok && !points_dip {
+        statement.push_str(&format!(
+            " (Point contact also kept faces within {} in some run here, so that run does not show the difference.)",
+            m(FACE_TOL_M)
+        ));
+    }
+    Verdict {
+        id: "faces_keep_faces_outside",
+        claim: format!("face contact keeps every face outside the sphere (to {}) at every frame", m(FACE_TOL_M)),
+        outcome,
+        statement,
+        figures: Value::Object(figures),
+        paper: "not in the paper: it relies on the radius offset (section 6.2) to keep the faces out",
+        agrees_with_paper: None,
     }
 }
 
