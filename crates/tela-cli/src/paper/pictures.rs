@@ -12,6 +12,7 @@ use tela_render::{
 };
 
 use super::experiments::{Comparison, Contact, FaceScene, Faces};
+use super::simulate::Trace;
 
 /// Draws one PNG per snapshot frame of `exp` into `dir`, named
 /// `{prefix}_frame_NNNN.png`; returns `(frame, file name)` of each.
@@ -83,10 +84,12 @@ pub fn faces(renderer: &mut Renderer, f: &Faces, dir: &Path) -> Result<Captioned
         files.push((name, what));
     }
     let rod = &f.rod;
-    let cam = rod_camera(rod.points.snapshots.last().map(|s| &s.1), renderer.aspect())?;
-    for (t, label, name) in
-        [(&rod.points, "points", "rod-sweep-points.png"), (&rod.faces, "faces", "rod-sweep-faces.png")]
-    {
+    let cam = rod_camera(&rod.points, renderer.aspect())?;
+    let runs = [
+        (&rod.points, "points", "points only", "rod-sweep-points.png"),
+        (&rod.faces, "faces", "faces", "rod-sweep-faces.png"),
+    ];
+    for (t, label, with, name) in runs {
         let Some((frame, snap)) = t.snapshots.last() else {
             return Err(format!("rod-sweep ({label}) has no snapshot"));
         };
@@ -94,7 +97,7 @@ pub fn faces(renderer: &mut Renderer, f: &Faces, dir: &Path) -> Result<Captioned
         save(renderer, &[panel], &dir.join(name))?;
         files.push((
             name.to_string(),
-            format!("The rod-sweep curtain with {label} at frame {frame}, after the rod's pass"),
+            format!("The rod-sweep curtain with {with} at frame {frame}, after the rod's pass"),
         ));
     }
     Ok(files)
@@ -139,14 +142,14 @@ fn close_up(sc: &FaceScene) -> Result<(Camera, f64), String> {
     Ok((Camera::look_at(eye.as_vec3(), target.as_vec3()), depth))
 }
 
-/// The three-quarter view framed on the rod at its start and at `snap`,
-/// with a quarter of the rod's length around it: the curtain's bulge fills the picture.
-fn rod_camera(snap: Option<&Snapshot>, aspect: f32) -> Result<Camera, String> {
-    let snap = snap.ok_or("rod-sweep: no snapshot")?;
-    let scene = tela::Scene::load("rod-sweep").map_err(|e| e.to_string())?;
-    let fabric = Fabric::from_scene(&scene);
+/// The three-quarter view framed on the rod at its start and at `t`'s last
+/// snapshot, with a quarter of the rod's length around it: the curtain's
+/// bulge fills the picture.
+fn rod_camera(t: &Trace, aspect: f32) -> Result<Camera, String> {
+    let snap = t.snapshots.last().map(|s| &s.1).ok_or("rod-sweep: no snapshot")?;
+    let fabric = Fabric::from_scene(&t.scene);
     let start =
-        Snapshot::from_fabric(&fabric, &fabric.rest_positions, &scene_colliders(&scene, fabric.structural_rest_m()));
+        Snapshot::from_fabric(&fabric, &fabric.rest_positions, &scene_colliders(&t.scene, fabric.structural_rest_m()));
     let mut b = Bounds::EMPTY;
     for s in [&start, snap] {
         for c in &s.colliders {
