@@ -371,8 +371,10 @@ impl Writer {
              method (experiments 1 and 2's runs); **faces**, face-aware contact (`faces = true`) with the radius \
              offset off, so the faces alone keep the cloth out and it rests on the true radius r, not on r + o. \
              The same frames as experiments 1 and 2, on the {} solver. A face is out when its depth is at most {} \
-             (the face tests' tolerance). Steps/s are of the traced runs (per-frame metrics and read-backs \
-             included), one run each, so they carry this machine's run-to-run noise.\n",
+             (the face tests' tolerance). Rates are of the traced runs (per-frame metrics and read-backs \
+             included), one run each: steps per second of wall time, and on the CPU solver steps per second of \
+             this process's CPU time, which other load on the machine does not stretch; `cost_vs_offset` is the \
+             time per step over that of points + offset, by CPU time where measured, else by wall time.\n",
             f.scenes[0].run(Contact::Faces).trace.solver.backend,
             m(FACE_TOL_M)
         );

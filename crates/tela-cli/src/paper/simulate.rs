@@ -26,6 +26,10 @@ pub struct Trace {
     /// `(frame, state)` at each requested snapshot frame that was reached.
     pub snapshots: Vec<(u64, Snapshot)>,
     pub wall_s: f64,
+    /// CPU time of this process over the run (every thread: the solver runs on
+    /// its own pool), in s, where the system reports it ([`process_cpu_s`]):
+    /// unlike the wall time, not stretched by other load on the machine.
+    pub cpu_s: Option<f64>,
     /// Set when the state stopped being finite (the run ends there).
     pub blew_up: Option<String>,
 }
@@ -122,6 +126,7 @@ pub fn trace(
     let mut speeds = Vec::with_capacity(frames as usize);
     let mut approach = Vec::with_capacity(frames as usize);
     let mut snapshots = Vec::new();
+    let cpu_start = process_cpu_s();
     let started = Instant::now();
     let outcome = solver.run_frames(frames, |s, m| {
         let (pos, vel) = (s.positions()?, s.velocities()?);
@@ -138,6 +143,7 @@ pub fn trace(
         Ok(())
     });
     let wall_s = started.elapsed().as_secs_f64();
+    let cpu_s = cpu_start.zip(process_cpu_s()).map(|(a, b)| b - a);
     let blew_up = match outcome {
         Ok(()) => None,
         Err(e @ SolverError::BlowUp { .. }) => {
@@ -154,8 +160,24 @@ pub fn trace(
         max_approach_m_s: approach,
         snapshots,
         wall_s,
+        cpu_s,
         blew_up,
     })
+}
+
+/// Clock ticks per second of `/proc`'s times (Linux's `USER_HZ`: 100 on x86
+/// and ARM).
+const USER_HZ: f64 = 100.0;
+
+/// CPU time this process has used, user and system, in s (to 10 ms): Linux's
+/// `/proc/self/stat`; `None` elsewhere.
+pub fn process_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which may hold spaces, in parentheses):
+    // state is field 3, utime 14 and stime 15.
+    let rest: Vec<&str> = s.rsplit_once(')')?.1.split_whitespace().collect();
+    let tick = |k: usize| rest.get(k - 3)?.parse::<u64>().ok();
+    Some((tick(14)? + tick(15)?) as f64 / USER_HZ)
 }
 
 /// Wall times of each window of each run.

@@ -101,9 +101,28 @@ pub fn offset(with: &Trace, without: &Trace, offset_m: f64) -> Table {
     t
 }
 
-/// Steps per second of a traced run (its per-frame metrics and read-backs included).
+fn steps(t: &Trace) -> f64 {
+    t.metrics.len() as f64 * t.scene.substeps() as f64
+}
+
+/// Steps per second of wall time of a traced run (its per-frame metrics and read-backs included).
 pub fn steps_per_s(t: &Trace) -> f64 {
-    t.metrics.len() as f64 * t.scene.substeps() as f64 / t.wall_s
+    steps(t) / t.wall_s
+}
+
+/// Steps per second of this process's CPU time, on the CPU solver (a GPU run's
+/// CPU time is not its cost); `None` where the system does not report it.
+pub fn steps_per_cpu_s(t: &Trace) -> Option<f64> {
+    t.cpu_s.filter(|&s| s > 0.0 && t.solver.backend == "cpu").map(|s| steps(t) / s)
+}
+
+/// Time per step of `t` over that of `base`: by CPU time where both have it
+/// (other load on the machine does not stretch it), else by wall time.
+pub fn cost_vs(t: &Trace, base: &Trace) -> f64 {
+    match (steps_per_cpu_s(t), steps_per_cpu_s(base)) {
+        (Some(a), Some(b)) => b / a,
+        _ => steps_per_s(base) / steps_per_s(t),
+    }
 }
 
 /// Experiment 7: each contact on each paper scene, worst frame and cost.
@@ -122,12 +141,14 @@ pub fn faces(f: &Faces) -> Table {
             "max_points_inside",
             "wall_s",
             "steps_per_s",
-            "steps_per_s_vs_offset",
+            "cpu_s",
+            "steps_per_cpu_s",
+            "cost_vs_offset",
             "run",
         ],
     );
     for sc in &f.scenes {
-        let base = steps_per_s(&sc.run(Contact::Offset).trace);
+        let base = &sc.run(Contact::Offset).trace;
         for r in &sc.runs {
             let (tr, w) = (&r.trace, r.trace.worst());
             let above = tr.metrics.iter().filter(|m| m.max_face_depth_m > FACE_TOL_M).count() as u64;
@@ -143,7 +164,9 @@ pub fn faces(f: &Faces) -> Table {
                 Cell::Int(w.max_points_inside),
                 Cell::Num(tr.wall_s),
                 Cell::Num(steps_per_s(tr)),
-                Cell::Num(steps_per_s(tr) / base),
+                tr.cpu_s.map_or(Cell::Empty, Cell::Num),
+                steps_per_cpu_s(tr).map_or(Cell::Empty, Cell::Num),
+                Cell::Num(cost_vs(tr, base)),
                 r.from.map_or(Cell::Empty, |k| Cell::text(format!("experiment {k}'s"))),
             ]);
         }

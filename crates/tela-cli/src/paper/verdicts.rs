@@ -405,12 +405,20 @@ fn faces_outside(f: &Faces) -> Verdict {
             .collect();
         ok &= above.is_empty() && fc.max_point_depth_m == 0.0;
         points_dip &= pts.max_face_depth_m > FACE_TOL_M && off.max_face_depth_m > FACE_TOL_M;
-        let rate = |c| super::tables::steps_per_s(&sc.run(c).trace);
-        let (r_off, r_fc) = (rate(Contact::Offset), rate(Contact::Faces));
+        let (t_off, t_fc) = (&sc.run(Contact::Offset).trace, &sc.run(Contact::Faces).trace);
+        let cost = super::tables::cost_vs(t_fc, t_off);
+        let rates = match (super::tables::steps_per_cpu_s(t_fc), super::tables::steps_per_cpu_s(t_off)) {
+            (Some(a), Some(b)) => format!("{a:.0} vs {b:.0} steps per CPU second"),
+            _ => format!(
+                "{:.0} vs {:.0} steps per wall second",
+                super::tables::steps_per_s(t_fc),
+                super::tables::steps_per_s(t_off)
+            ),
+        };
         let part = format!(
             "on {} over {} frames, faces (radius offset off) keep the max face depth at {} and the max point depth \
-             at {}{}; point contact lets faces dip {} (offset off) and {} (with the {} offset); faces run at {:.0} \
-             steps/s, {:.2} times the {:.0} steps/s of points + offset",
+             at {}{}; point contact lets faces dip {} (offset off) and {} (with the {} offset); a step with faces \
+             takes {cost:.2} times as long as with points + offset ({rates})",
             sc.preset,
             fc.frames,
             m(fc.max_face_depth_m),
@@ -422,10 +430,7 @@ fn faces_outside(f: &Faces) -> Verdict {
             },
             m(pts.max_face_depth_m),
             m(off.max_face_depth_m),
-            m(offset_of(&sc.run(Contact::Offset).trace)),
-            r_fc,
-            r_fc / r_off,
-            r_off
+            m(offset_of(t_off)),
         );
         parts.push(part);
         figures.insert(
@@ -437,8 +442,11 @@ fn faces_outside(f: &Faces) -> Verdict {
                 "faces_frames_above_tolerance": above.len(),
                 "points_max_face_depth_m": pts.max_face_depth_m,
                 "offset_max_face_depth_m": off.max_face_depth_m,
-                "faces_steps_per_s": r_fc,
-                "offset_steps_per_s": r_off,
+                "faces_cost_vs_offset": cost,
+                "faces_steps_per_s": super::tables::steps_per_s(t_fc),
+                "offset_steps_per_s": super::tables::steps_per_s(t_off),
+                "faces_steps_per_cpu_s": super::tables::steps_per_cpu_s(t_fc),
+                "offset_steps_per_cpu_s": super::tables::steps_per_cpu_s(t_off),
             }),
         );
     }
