@@ -80,11 +80,12 @@ pub fn compare(ctx: &Ctx, preset: &'static str, frames: &[u64]) -> Result<Compar
 }
 
 /// Experiment 6: ray-sphere on `paper-static` without the radius offset
-/// (with a snapshot of the last frame: experiment 7's pictures).
+/// (with snapshots at experiment 1's frames, for experiment 7's pictures).
 pub fn no_offset(ctx: &Ctx) -> Result<Trace, Failure> {
     let frames = ctx.settings.static_run_frames();
     ctx.phase(&format!("paper-static, ray-sphere, radius offset off, {frames} frames"));
-    let t = trace(&scene_with("paper-static", Response::RaySphere, false)?, ctx.backend, frames, &[frames], ctx.bar)?;
+    let scene = scene_with("paper-static", Response::RaySphere, false)?;
+    let t = trace(&scene, ctx.backend, frames, &ctx.settings.static_frames, ctx.bar)?;
     if let Some(e) = &t.blew_up {
         return Err(Failure::Run(format!("paper-static without the radius offset: {e}")));
     }
@@ -344,9 +345,9 @@ pub fn faces_frames(settings: &Settings) -> Result<u64, Failure> {
     Ok(settings.static_run_frames() + 2 * settings.moving_run_frames() + 2 * rod_sweep_frame()?)
 }
 
-fn traced(ctx: &Ctx, scene: &Scene, what: &str, frames: u64) -> Result<Trace, Failure> {
+fn traced(ctx: &Ctx, scene: &Scene, what: &str, frames: u64, snapshot_at: &[u64]) -> Result<Trace, Failure> {
     ctx.phase(&format!("{what}, {frames} frames"));
-    let t = trace(scene, ctx.backend, frames, &[frames], ctx.bar)?;
+    let t = trace(scene, ctx.backend, frames, snapshot_at, ctx.bar)?;
     if let Some(e) = &t.blew_up {
         return Err(Failure::Run(format!("{what}: {e}")));
     }
@@ -355,7 +356,7 @@ fn traced(ctx: &Ctx, scene: &Scene, what: &str, frames: u64) -> Result<Trace, Fa
 
 /// Experiment 7: reuses experiment 6's run (`paper-static`, points) and
 /// experiments 1 and 2's ray-sphere runs (points + offset): the same scenes
-/// and frames.
+/// and frames, with snapshots at the same frames as theirs.
 pub fn faces(ctx: &Ctx, exp1: &Comparison, no_offset: &Trace, exp2: &Comparison) -> Result<Faces, Failure> {
     let mut scenes = Vec::new();
     for (exp, k, points) in [(exp1, 1, Some(no_offset)), (exp2, 2, None)] {
@@ -369,10 +370,10 @@ pub fn faces(ctx: &Ctx, exp1: &Comparison, no_offset: &Trace, exp2: &Comparison)
             };
             let (trace, from) = match reused {
                 Some((t, k)) => (t, Some(k)),
-                None => (
-                    traced(ctx, &contact_scene(exp.preset, c)?, &format!("{}, {}", exp.preset, c.name()), frames)?,
-                    None,
-                ),
+                None => {
+                    let what = format!("{}, {}", exp.preset, c.name());
+                    (traced(ctx, &contact_scene(exp.preset, c)?, &what, frames, &exp.frames)?, None)
+                }
             };
             runs.push(ContactRun { contact: c, trace, from });
         }
@@ -383,7 +384,7 @@ pub fn faces(ctx: &Ctx, exp1: &Comparison, no_offset: &Trace, exp2: &Comparison)
         let mut s = Scene::load("rod-sweep")?;
         s.set_faces_all(faces);
         let what = if faces { "rod-sweep, faces" } else { "rod-sweep, points" };
-        traced(ctx, &Scene::parse(&s.to_toml(), what, &s.name)?, what, frame)
+        traced(ctx, &Scene::parse(&s.to_toml(), what, &s.name)?, what, frame, &[frame])
     };
     let rod = RodSweep { frame, points: rod(false)?, faces: rod(true)? };
     Ok(Faces { scenes, rod })

@@ -1,8 +1,8 @@
 //! Snapshots of experiments 1 and 2 like the paper's Tables 3 and 4: at each
 //! frame, both responses from the front and from the back, side by side, all
 //! seen by the same cameras (framed on the scene at rest). Experiment 7's:
-//! close-ups of each contact variant where point contact lets a face dip
-//! deepest, and `rod-sweep` after the rod's pass.
+//! close-ups of each contact where point contact lets a face dip deepest,
+//! and `rod-sweep` after the rod's pass.
 
 use std::path::Path;
 
@@ -59,26 +59,26 @@ pub type Captioned = Vec<(String, String)>;
 const CLOSE_UP_CELLS: f64 = 8.0;
 
 /// Draws experiment 7's pictures into `dir`: per paper scene, the three
-/// contacts at the last frame, seen by one close-up camera; and `rod-sweep`
-/// with points only and with faces, one picture each.
+/// contacts at the snapshot frame where points alone let a face dip deepest,
+/// seen by one close-up camera; and `rod-sweep` with points only and with
+/// faces, one picture each.
 pub fn faces(renderer: &mut Renderer, f: &Faces, dir: &Path) -> Result<Captioned, String> {
     let mut files = Vec::new();
     for sc in &f.scenes {
-        let (cam, depth) = close_up(sc)?;
+        let (frame, depth) = picture_frame(sc)?;
+        let cam = close_up(sc, frame)?;
         let mut panels = Vec::new();
         for c in Contact::ALL {
-            let t = &sc.run(c).trace;
-            let Some((frame, snap)) = t.snapshots.last() else {
-                return Err(format!("{} ({}) has no snapshot", sc.preset, c.name()));
-            };
+            let snap = snapshot(&sc.run(c).trace, frame)
+                .ok_or_else(|| format!("{} ({}): no snapshot", sc.preset, c.name()))?;
             panels.push((format!("{}, frame {frame}", c.name()), render(renderer, snap, &cam)?));
         }
         let name = format!("exp7_{}_faces.png", sc.preset);
         save(renderer, &panels, &dir.join(&name))?;
         let what = format!(
-            "Close-up of {} at the last frame (points, points + offset, faces), seen along the sphere's normal at \
-             the face that dips deepest with points only ({depth:.3e} m inside r): the sphere shows through where \
-             faces are inside it",
+            "Close-up of {} at frame {frame} (points, points + offset, faces), the snapshot frame where points alone \
+             let a face dip deepest ({depth:.3e} m inside r), seen along the sphere's normal at that face: the \
+             sphere shows through where faces are inside it",
             sc.preset
         );
         files.push((name, what));
@@ -115,16 +115,33 @@ fn sphere_of(snap: &Snapshot) -> Option<(DVec3, f64)> {
     })
 }
 
+fn snapshot(t: &Trace, frame: u64) -> Option<&Snapshot> {
+    t.snapshots.iter().find(|s| s.0 == frame).map(|s| &s.1)
+}
+
+/// Of the frames every contact has a snapshot of, the one where the points-only
+/// run's deepest face is deepest, and that depth.
+fn picture_frame(sc: &FaceScene) -> Result<(u64, f64), String> {
+    let points = &sc.run(Contact::Points).trace;
+    points
+        .snapshots
+        .iter()
+        .map(|s| s.0)
+        .filter(|&f| sc.runs.iter().all(|r| snapshot(&r.trace, f).is_some()))
+        .filter_map(|f| points.at(f).map(|m| (f, m.max_face_depth_m)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| format!("{}: no frame with a snapshot of every contact", sc.preset))
+}
+
 /// A camera looking along the sphere's normal at the deepest face of the
-/// points-only run's last frame, from [`CLOSE_UP_CELLS`] cells out; and that
-/// face's depth inside r.
-fn close_up(sc: &FaceScene) -> Result<(Camera, f64), String> {
+/// points-only run at `frame`, from [`CLOSE_UP_CELLS`] cells out.
+fn close_up(sc: &FaceScene, frame: u64) -> Result<Camera, String> {
     let t = &sc.run(Contact::Points).trace;
-    let snap = t.snapshots.last().map(|s| &s.1).ok_or_else(|| format!("{}: no snapshot", sc.preset))?;
+    let snap = snapshot(t, frame).ok_or_else(|| format!("{}: no snapshot at frame {frame}", sc.preset))?;
     let (c, r) = sphere_of(snap).ok_or_else(|| format!("{}: no sphere", sc.preset))?;
     let pos: Vec<DVec3> = snap.positions.iter().map(|p| v64(p) - c).collect();
     let sphere = Shape::Sphere { radius: r };
-    let (depth, at) = snap
+    let at = snap
         .mesh
         .triangles
         .iter()
@@ -134,12 +151,13 @@ fn close_up(sc: &FaceScene) -> Result<(Camera, f64), String> {
             (d, a * w[0] + b * w[1] + q * w[2])
         })
         .max_by(|x, y| x.0.total_cmp(&y.0))
-        .ok_or_else(|| format!("{}: no triangle", sc.preset))?;
+        .ok_or_else(|| format!("{}: no triangle", sc.preset))?
+        .1;
     let n = at.try_normalize().unwrap_or(DVec3::Y);
     let target = c + n * r;
     let spacing = Fabric::from_scene(&t.scene).structural_rest_m();
     let eye = target + n * (CLOSE_UP_CELLS * spacing);
-    Ok((Camera::look_at(eye.as_vec3(), target.as_vec3()), depth))
+    Ok(Camera::look_at(eye.as_vec3(), target.as_vec3()))
 }
 
 /// The three-quarter view framed on the rod at its start and at `t`'s last
