@@ -33,3 +33,8 @@ fn rod_sweep_faces_carry_the_curtain_under_xpbd() {
         on_gpu(&x)
     });
 }
+
+#[test]
+fn drape_with_stretched_cells() {
+    f::drape_with_stretched_cells(&on_gpu);
+}
