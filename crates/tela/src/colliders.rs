@@ -31,6 +31,7 @@ impl Pose {
         Self { translation: translation.to_array(), rotation: rotation.to_array() }
     }
     /// The translation as a vector.
+    #[inline]
     pub fn t(&self) -> DVec3 {
         DVec3::from_array(self.translation)
     }
@@ -39,10 +40,12 @@ impl Pose {
         DQuat::from_array(self.rotation)
     }
     /// Local to world.
+    #[inline]
     pub fn apply(&self, p: DVec3) -> DVec3 {
         self.rotate(p) + self.t()
     }
     /// World to local.
+    #[inline]
     pub fn inverse_apply(&self, p: DVec3) -> DVec3 {
         let d = p - self.t();
         // Most colliders never turn: skip the quaternion arithmetic (exact either way).
@@ -53,6 +56,7 @@ impl Pose {
         }
     }
     /// Rotates a local direction into the world.
+    #[inline]
     pub fn rotate(&self, v: DVec3) -> DVec3 {
         if self.is_unrotated() {
             v
@@ -69,6 +73,7 @@ impl Pose {
         Pose { translation, rotation }
     }
     /// Whether the rotation is the identity (the paper's sphere path needs no transform).
+    #[inline]
     pub fn is_unrotated(&self) -> bool {
         self.rotation == [0.0, 0.0, 0.0, 1.0]
     }

@@ -59,11 +59,19 @@
 //!    `(E p_i - S p_i) / dt` at the contact) with the normal `E n` it kept.
 //!
 //! Colliders with `faces = true` are handled in the scene's order, after
-//! every collider's point response of the step. The CPU skips tiles of 8 x 8
-//! cells whose bounding box (start and end positions) misses the collider's
-//! swept bound, and within a tile the triangles that its vertices' signed
-//! distances put out of reach (the sdf is 1-Lipschitz): those have no
-//! correction, so the result is that of every triangle.
+//! every collider's point response of the step. The CPU does only work that
+//! can find a correction, so the result is that of every triangle:
+//! - it skips tiles of 4 x 4 cells whose bounding box misses the collider's
+//!   swept bound (one box per tile and step, of the start positions and every
+//!   position the step's face passes leave, shared by the colliders);
+//! - in step 2 it skips a triangle with a vertex whose signed distance, less
+//!   its motion, is at least the triangle's longest edge (the sdf is
+//!   1-Lipschitz), and, for a capsule, one whose plane has both ends of the
+//!   axis on one side, farther than the radius ([`Shape::triangle_clear`]);
+//! - after the first iteration it tests only the triangles around a vertex
+//!   that moved in the iteration before (any other has the inputs with which
+//!   it had no correction), and step 3 visits only the vertices of triangles
+//!   with a correction.
 //!
 //! The swept figure `max_face_depth_swept_m` (docs/physics.md §6) is the
 //! largest [`Shape::triangle_depth`] of each step's end triangles against
@@ -85,7 +93,7 @@ pub const FACE_BISECTIONS: u32 = 30;
 /// relative displacement of 1024 thicknesses in one step.
 pub const MAX_FACE_SAMPLES: u32 = 4096;
 /// Cells per side of the CPU's culling tiles.
-const TILE: usize = 8;
+const TILE: usize = 4;
 /// Below this distance from a sphere's centre or a capsule's axis the normal
 /// is taken from the triangle (step 2.1).
 const CORE_M: f64 = 1e-12;
@@ -183,15 +191,26 @@ pub struct FacePass {
     disp: Vec<f64>,
     corr: Vec<Correction>,
     moved: Vec<bool>,
-    /// Moved in the iteration before, and in this one.
-    moved_before: Vec<bool>,
-    moved_now: Vec<bool>,
     normal: Vec<DVec3>,
+    /// Per tile, the world box of its vertices' positions this step (see
+    /// [`FacePass::begin_step`]); per vertex, the tiles that hold it.
+    boxes: Vec<(DVec3, DVec3)>,
+    vertex_tiles: Vec<[u32; 4]>,
     /// The current collider's candidate triangles and their vertices.
     cand: Vec<u32>,
     cand_vertices: Vec<u32>,
+    /// `epoch` marks the current collider's candidate vertices and triangles.
     stamp: Vec<u32>,
+    tri_stamp: Vec<u32>,
     epoch: u32,
+    /// Per iteration: the triangles with a correction, the vertices that moved
+    /// (and those of the iteration before), and `round` marks what was visited.
+    hits: Vec<u32>,
+    moved_now: Vec<u32>,
+    moved_before: Vec<u32>,
+    tri_round: Vec<u32>,
+    vert_round: Vec<u32>,
+    round: u32,
 }
 
 impl FacePass {
@@ -201,6 +220,7 @@ impl FacePass {
         let (nx, ny, n) = (fabric.nx, fabric.ny, fabric.points());
         let (cx, cy) = (nx.saturating_sub(1), ny.saturating_sub(1));
         let mut tiles = Vec::new();
+        let mut vertex_tiles = vec![[u32::MAX; 4]; n];
         for tj in (0..cy).step_by(TILE) {
             for ti in (0..cx).step_by(TILE) {
                 let mut t = Tile { triangles: Vec::new(), vertices: Vec::new() };
@@ -213,29 +233,42 @@ impl FacePass {
                 }
                 for j in tj..=(tj + TILE).min(cy) {
                     for i in ti..=(ti + TILE).min(cx) {
-                        t.vertices.push((j * nx + i) as u32);
+                        let v = j * nx + i;
+                        t.vertices.push(v as u32);
+                        // A vertex is in at most 2 x 2 tiles (on a corner).
+                        if let Some(slot) = vertex_tiles[v].iter_mut().find(|s| **s == u32::MAX) {
+                            *slot = tiles.len() as u32;
+                        }
                     }
                 }
                 tiles.push(t);
             }
         }
         let m = topo.triangles.len();
+        let boxes = vec![(DVec3::ZERO, DVec3::ZERO); tiles.len()];
         Self {
             topo,
             tiles,
+            boxes,
+            vertex_tiles,
             a: vec![DVec3::ZERO; n],
             p: vec![DVec3::ZERO; n],
             sdf: vec![0.0; n],
             disp: vec![0.0; n],
             corr: vec![Correction::default(); m],
             moved: vec![false; n],
-            moved_before: vec![false; n],
-            moved_now: vec![false; n],
             normal: vec![DVec3::ZERO; n],
             cand: Vec::with_capacity(m),
             cand_vertices: Vec::with_capacity(n),
             stamp: vec![0; n],
+            tri_stamp: vec![0; m],
             epoch: 0,
+            hits: Vec::with_capacity(m),
+            moved_now: Vec::with_capacity(n),
+            moved_before: Vec::with_capacity(n),
+            tri_round: vec![0; m],
+            vert_round: vec![0; n],
+            round: 0,
         }
     }
 
@@ -244,30 +277,44 @@ impl FacePass {
         &self.topo
     }
 
-    /// Collects the candidate triangles of the tiles whose box of `pts` (and
-    /// `pts0`, if given) may touch the collider, and their vertices.
-    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64, pts: &[DVec3], pts0: Option<&[DVec3]>) {
+    /// The tile boxes of a step: of `x` (and `x0`, if given). One step's
+    /// colliders share them ([`FacePass::apply_in_step`] grows them by the
+    /// vertices it moves, so that they keep holding every position).
+    pub fn begin_step(&mut self, x0: Option<&[DVec3]>, x: &[DVec3]) {
+        for (t, b) in self.tiles.iter().zip(&mut self.boxes) {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for &i in &t.vertices {
+                lo = lo.min(x[i as usize]);
+                hi = hi.max(x[i as usize]);
+                if let Some(p0) = x0 {
+                    lo = lo.min(p0[i as usize]);
+                    hi = hi.max(p0[i as usize]);
+                }
+            }
+            *b = (lo, hi);
+        }
+    }
+
+    /// Collects the candidate triangles of the tiles whose box may touch the
+    /// collider, and their vertices. A box larger than its tile's positions
+    /// only adds candidates, which the exact tests then find out of reach.
+    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64) {
         self.cand.clear();
         self.cand_vertices.clear();
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
             self.stamp.fill(0);
+            self.tri_stamp.fill(0);
             self.epoch = 1;
         }
-        for t in &self.tiles {
-            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            for &i in &t.vertices {
-                lo = lo.min(pts[i as usize]);
-                hi = hi.max(pts[i as usize]);
-                if let Some(p0) = pts0 {
-                    lo = lo.min(p0[i as usize]);
-                    hi = hi.max(p0[i as usize]);
-                }
-            }
+        for (t, &(lo, hi)) in self.tiles.iter().zip(&self.boxes) {
             if !box_may_touch(shape, end, sweep, lo, hi) {
                 continue;
             }
             self.cand.extend_from_slice(&t.triangles);
+            for &k in &t.triangles {
+                self.tri_stamp[k as usize] = self.epoch;
+            }
             for &i in &t.vertices {
                 if self.stamp[i as usize] != self.epoch {
                     self.stamp[i as usize] = self.epoch;
@@ -275,6 +322,17 @@ impl FacePass {
                 }
             }
         }
+    }
+
+    /// A new mark for [`FacePass::tri_round`] and [`FacePass::vert_round`].
+    fn next_round(&mut self) -> u32 {
+        self.round = self.round.wrapping_add(1);
+        if self.round == 0 {
+            self.tri_round.fill(0);
+            self.vert_round.fill(0);
+            self.round = 1;
+        }
+        self.round
     }
 
     /// Steps 1-5 for one collider with `faces = true`: `x0` the positions at
@@ -293,8 +351,27 @@ impl FacePass {
         v: &mut [DVec3],
         w: &[f64],
     ) -> usize {
+        self.begin_step(Some(x0), x);
+        self.apply_in_step(f, start, end, dt, x0, x, v, w)
+    }
+
+    /// [`FacePass::apply`] with the tile boxes of the last
+    /// [`FacePass::begin_step`] (of `x0` and `x`): for a step's colliders in
+    /// turn, each given `x` as the ones before left it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply_in_step(
+        &mut self,
+        f: &ColliderFrame,
+        start: &Pose,
+        end: &Pose,
+        dt: f64,
+        x0: &[DVec3],
+        x: &mut [DVec3],
+        v: &mut [DVec3],
+        w: &[f64],
+    ) -> usize {
         let shape = f.shape;
-        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end), x, Some(x0));
+        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end));
         if self.cand.is_empty() {
             return 0;
         }
@@ -306,58 +383,74 @@ impl FacePass {
             self.sdf[i] = shape.sdf(self.p[i]);
             self.disp[i] = (self.p[i] - self.a[i]).length();
             self.moved[i] = false;
-            self.moved_now[i] = false;
         }
         let mut moved = 0;
+        self.moved_now.clear();
         for it in 0..FACE_ITERATIONS {
-            for &i in &self.cand_vertices {
-                self.moved_before[i as usize] = std::mem::take(&mut self.moved_now[i as usize]);
-            }
-            // Step 2, every candidate from the same positions. After the first
+            std::mem::swap(&mut self.moved_before, &mut self.moved_now);
+            self.moved_now.clear();
+            self.hits.clear();
+            // Step 2, every candidate from the same positions (each writes only
+            // its own record, so the order does not matter). After the first
             // iteration a triangle none of whose vertices moved has the inputs it
             // had, so again no correction (one with a correction moves a free
-            // vertex): it is skipped, with the same result.
-            let mut any = false;
-            for &t in &self.cand {
-                let tri = self.topo.triangles[t as usize];
-                if it > 0 && !tri.iter().any(|&i| self.moved_before[i as usize]) {
-                    continue;
+            // vertex): only the candidates around a moved vertex are tested.
+            let round = self.next_round();
+            if it == 0 {
+                for k in 0..self.cand.len() {
+                    self.test(&shape, self.cand[k], true, w);
                 }
-                let c = correction(&shape, tri, it == 0, &self.a, &self.p, &self.sdf, &self.disp, w);
-                any |= c.on;
-                self.corr[t as usize] = c;
+            } else {
+                for k in 0..self.moved_before.len() {
+                    let i = self.moved_before[k] as usize;
+                    for m in self.topo.vertex_start[i]..self.topo.vertex_start[i + 1] {
+                        let t = self.topo.vertex_triangles[m as usize];
+                        if self.tri_stamp[t as usize] == self.epoch && self.tri_round[t as usize] != round {
+                            self.tri_round[t as usize] = round;
+                            self.test(&shape, t, false, w);
+                        }
+                    }
+                }
             }
-            if !any {
+            if self.hits.is_empty() {
                 break;
             }
-            // Step 3, per vertex in a fixed order.
-            for &i in &self.cand_vertices {
-                let i = i as usize;
-                let mut best: Option<(f64, DVec3, DVec3)> = None;
-                for &t in self.topo.around(i) {
-                    let c = &self.corr[t as usize];
-                    if !c.on {
+            // Step 3, per vertex of a triangle with a correction (any other has
+            // none to take). A vertex reads only the records and writes only
+            // itself, so the order of vertices does not matter either.
+            for k in 0..self.hits.len() {
+                for i in self.topo.triangles[self.hits[k] as usize] {
+                    let i = i as usize;
+                    if self.vert_round[i] == round {
                         continue;
                     }
-                    let corner = self.topo.triangles[t as usize].iter().position(|&k| k as usize == i).unwrap_or(0);
-                    let d = c.delta[corner];
-                    let len2 = d.length_squared();
-                    if len2 > 0.0 && best.is_none_or(|b| len2 > b.0) {
-                        best = Some((len2, d, c.normal));
+                    self.vert_round[i] = round;
+                    let mut best: Option<(f64, DVec3, DVec3)> = None;
+                    for &t in self.topo.around(i) {
+                        let c = &self.corr[t as usize];
+                        if !c.on {
+                            continue;
+                        }
+                        let corner = self.topo.triangles[t as usize].iter().position(|&k| k as usize == i).unwrap_or(0);
+                        let d = c.delta[corner];
+                        let len2 = d.length_squared();
+                        if len2 > 0.0 && best.is_none_or(|b| len2 > b.0) {
+                            best = Some((len2, d, c.normal));
+                        }
                     }
-                }
-                if let Some((_, d, n)) = best {
-                    self.p[i] += d;
-                    self.sdf[i] = shape.sdf(self.p[i]);
-                    self.normal[i] = n;
-                    self.moved_now[i] = true;
-                    if !self.moved[i] {
-                        self.moved[i] = true;
-                        moved += 1;
+                    if let Some((_, d, n)) = best {
+                        self.p[i] += d;
+                        self.sdf[i] = shape.sdf(self.p[i]);
+                        self.normal[i] = n;
+                        self.moved_now.push(i as u32);
+                        if !self.moved[i] {
+                            self.moved[i] = true;
+                            moved += 1;
+                        }
                     }
                 }
             }
-            for &t in &self.cand {
+            for &t in &self.hits {
                 self.corr[t as usize].on = false;
             }
         }
@@ -371,9 +464,23 @@ impl FacePass {
                 x[i] = end.apply(self.p[i]);
                 let vc = (x[i] - start.apply(self.p[i])) / dt;
                 v[i] = contact_velocity(&f.contact, end.rotate(self.normal[i]), v[i], vc);
+                // The step's boxes hold every position the later colliders see.
+                for &k in self.vertex_tiles[i].iter().filter(|&&k| k != u32::MAX) {
+                    let b = &mut self.boxes[k as usize];
+                    *b = (b.0.min(x[i]), b.1.max(x[i]));
+                }
             }
         }
         moved
+    }
+
+    /// Step 2 for triangle `t`: its record, and `hits` if it has a correction.
+    fn test(&mut self, shape: &Shape, t: u32, first: bool, w: &[f64]) {
+        let c = correction(shape, self.topo.triangles[t as usize], first, &self.a, &self.p, &self.sdf, &self.disp, w);
+        if c.on {
+            self.corr[t as usize] = c;
+            self.hits.push(t);
+        }
     }
 
     /// Whether vertex `i` moved in the last [`FacePass::apply`] (valid for its candidates).
@@ -388,7 +495,13 @@ impl FacePass {
 
     /// The deepest any triangle of `x` reaches inside `shape` at `pose`, in m (0 if none).
     pub fn max_depth(&mut self, shape: &Shape, pose: &Pose, x: &[DVec3]) -> f64 {
-        self.gather_candidates(shape, pose, 0.0, x, None);
+        self.begin_step(None, x);
+        self.max_depth_in_step(shape, pose, x)
+    }
+
+    /// [`FacePass::max_depth`] with the tile boxes of the step (which hold `x`).
+    pub fn max_depth_in_step(&mut self, shape: &Shape, pose: &Pose, x: &[DVec3]) -> f64 {
+        self.gather_candidates(shape, pose, 0.0);
         for &i in &self.cand_vertices {
             let i = i as usize;
             self.p[i] = pose.inverse_apply(x[i]);
@@ -398,7 +511,9 @@ impl FacePass {
         for &t in &self.cand {
             let [i, j, k] = self.topo.triangles[t as usize].map(|i| i as usize);
             let (a, b, c) = (self.p[i], self.p[j], self.p[k]);
-            if out_of_reach(self.sdf[i].min(self.sdf[j]).min(self.sdf[k]), &[a, b, c], None) {
+            if out_of_reach(self.sdf[i].max(self.sdf[j]).max(self.sdf[k]), &[a, b, c], None)
+                || shape.triangle_clear(a, b, c)
+            {
                 continue;
             }
             deepest = deepest.max(shape.triangle_depth(a, b, c));
@@ -407,9 +522,10 @@ impl FacePass {
     }
 }
 
-/// Whether a triangle whose vertices' smallest signed distance (less their
-/// motion) is `lo` cannot reach the surface: every point of it is within its
-/// longest edge of a vertex, and the sdf is 1-Lipschitz.
+/// Whether a triangle with a vertex whose signed distance (less its motion)
+/// is `lo` cannot reach the surface: every point of it is within its longest
+/// edge of that vertex, and the sdf is 1-Lipschitz (so the largest of its
+/// vertices' `lo` is the one to give).
 fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> bool {
     if lo <= 0.0 {
         return false;
@@ -443,9 +559,9 @@ fn correction(
     let t0 = [a[i], a[j], a[k]];
     let (lo, max_disp) = if first {
         let m = [disp[i], disp[j], disp[k]];
-        ((sdf[i] - m[0]).min(sdf[j] - m[1]).min(sdf[k] - m[2]), m[0].max(m[1]).max(m[2]))
+        ((sdf[i] - m[0]).max(sdf[j] - m[1]).max(sdf[k] - m[2]), m[0].max(m[1]).max(m[2]))
     } else {
-        (sdf[i].min(sdf[j]).min(sdf[k]), 0.0)
+        (sdf[i].max(sdf[j]).max(sdf[k]), 0.0)
     };
     if out_of_reach(lo, &t1, first.then_some(&t0)) {
         return none;
@@ -482,7 +598,10 @@ fn correction(
         }
         return none;
     }
-    // Step 2.3.
+    // Step 2.3; the cheaper test first (it rules out only a triangle whose depth is <= 0).
+    if shape.triangle_clear(t1[0], t1[1], t1[2]) {
+        return none;
+    }
     let (d, b) = deepest(&t1);
     if d <= 0.0 {
         return none;

@@ -45,6 +45,7 @@ const GOLDEN: usize = 48;
 
 impl Shape {
     /// Signed distance to the true surface: negative inside.
+    #[inline]
     pub fn sdf(&self, p: DVec3) -> f64 {
         match *self {
             Shape::Sphere { radius } => p.length() - radius,
@@ -185,6 +186,36 @@ impl Shape {
                 }
             }
         }
+    }
+
+    /// Whether the triangle `abc` certainly stays outside, by a test much
+    /// cheaper than [`Shape::triangle_deepest`]: true only where that depth is
+    /// <= 0. For a capsule: both ends of the axis lie on one side of the
+    /// triangle's plane, farther than the radius (then no point within the
+    /// radius of the axis reaches the plane). The margin (1e-9 of the
+    /// coordinates' size) is far above both tests' rounding, which a corner
+    /// angle of at least 1e-3 rad at `a` keeps small. A thinner corner, a
+    /// non-finite triangle, and the other shapes (a sphere's exact test costs
+    /// about as much; a plane's less; a box would need another test): false.
+    #[inline]
+    pub fn triangle_clear(&self, a: DVec3, b: DVec3, c: DVec3) -> bool {
+        let Shape::Capsule { a: s0, b: s1, radius } = *self else {
+            return false;
+        };
+        let (e1, e2) = (b - a, c - a);
+        let n = e1.cross(e2);
+        let nn = n.length_squared();
+        if !(nn.is_finite() && nn > 1e-6 * e1.length_squared() * e2.length_squared()) {
+            return false;
+        }
+        let (h0, h1) = (n.dot(s0 - a), n.dot(s1 - a));
+        if !((h0 > 0.0 && h1 > 0.0) || (h0 < 0.0 && h1 < 0.0)) || !(h0.is_finite() && h1.is_finite()) {
+            return false;
+        }
+        let size = |v: DVec3| v.abs().element_sum();
+        let margin = 1e-9 * (size(s0 - a).max(size(s1 - a)) + size(e1) + size(e2));
+        let reach2 = (radius + margin) * (radius + margin) * nn;
+        h0 * h0 > reach2 && h1 * h1 > reach2
     }
 
     /// Distance from `p` to the shape's core (the centre of a sphere, the
@@ -387,6 +418,7 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
 }
 
 /// `closest_point_on_triangle` and its barycentric weights `[w_a, w_b, w_c]`.
+#[inline]
 pub fn closest_point_on_triangle_weights(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, [f64; 3]) {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
@@ -615,5 +647,49 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_clear_triangle_has_no_depth() {
+        // Triangles of cloth-cell size and larger around and through each shape,
+        // then triangles in planes parallel to a capsule's axis at the radius
+        // plus or minus a little (down to 10x the margin): where the cheap test
+        // says clear, the exact depth is <= 0.
+        let pts = probes();
+        let mut clear = 0;
+        let mut check = |s: &Shape, a: DVec3, b: DVec3, c: DVec3| {
+            let is_clear = s.triangle_clear(a, b, c);
+            let depth = s.triangle_depth(a, b, c);
+            assert!(!is_clear || depth <= 0.0, "{s:?}: clear, yet {depth} deep: {a} {b} {c}");
+            clear += usize::from(is_clear);
+            (is_clear, depth)
+        };
+        for s in shapes() {
+            for (k, &p) in pts.iter().enumerate() {
+                for scale in [0.03, 0.3] {
+                    let (u, v) = (pts[(k * 7 + 3) % pts.len()], pts[(k * 13 + 5) % pts.len()]);
+                    check(&s, p, p + u * scale, p + v * scale);
+                }
+            }
+        }
+        let (s0, s1, r) = (DVec3::new(-0.4, 0.0, 0.0), DVec3::new(0.4, 0.1, 0.0), 0.1);
+        let rod = Shape::Capsule { a: s0, b: s1, radius: r };
+        let axis = (s1 - s0).normalize();
+        let mut grazing = 0;
+        for k in 0..200 {
+            let turn = k as f64 * 0.37;
+            let m = glam::DQuat::from_axis_angle(axis, turn) * axis.any_orthonormal_vector();
+            let side = axis.cross(m);
+            let off = [1e-3, 1e-6, 1e-8, -1e-8, -1e-6][k % 5];
+            let base = s0 + (s1 - s0) * ((k as f64 * 0.61).fract()) + m * (r + off);
+            let l = [0.03, 0.2][k % 2];
+            let (a, b, c) = (base, base + axis * l + side * (0.3 * l), base + side * l - axis * (0.2 * l));
+            let (is_clear, depth) = check(&rod, a, b, c);
+            // Parallel to the axis at `off` outside: clear, and the claim is tight.
+            assert_eq!(is_clear, off > 0.0, "{off}: depth {depth}");
+            grazing += usize::from(is_clear && depth > -1e-7);
+        }
+        // The test has to claim something, also right at the surface, to be tested.
+        assert!(clear > 500 && grazing >= 40, "{clear} clear, {grazing} within 0.1 um");
     }
 }

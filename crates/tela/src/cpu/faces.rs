@@ -36,6 +36,14 @@ fn read<T: Real>(c: &Compensated<T>, out: &mut [DVec3]) {
     }
 }
 
+fn read_one<T: Real>(c: &Compensated<T>, i: usize) -> DVec3 {
+    DVec3::new(
+        c.hi.c[0][i].f64() + c.lo.c[0][i].f64(),
+        c.hi.c[1][i].f64() + c.lo.c[1][i].f64(),
+        c.hi.c[2][i].f64() + c.lo.c[2][i].f64(),
+    )
+}
+
 fn write<T: Real>(c: &mut Compensated<T>, i: usize, x: DVec3) {
     for d in 0..3 {
         let h = T::of(x[d]);
@@ -79,10 +87,14 @@ impl FaceState {
             return false;
         }
         read(pos, &mut self.x);
+        self.pass.begin_step(faces.then_some(&self.x0[..]), &self.x);
+        if faces {
+            read(vel, &mut self.v);
+        }
         let mut changed = false;
         for c in colliders.iter().filter(|c| c.frame.contact.faces) {
-            read(vel, &mut self.v);
-            let moved = self.pass.apply(&c.frame, &c.start, &c.end, c.dt, &self.x0, &mut self.x, &mut self.v, &self.w);
+            let moved =
+                self.pass.apply_in_step(&c.frame, &c.start, &c.end, c.dt, &self.x0, &mut self.x, &mut self.v, &self.w);
             if moved == 0 {
                 continue;
             }
@@ -92,6 +104,8 @@ impl FaceState {
                 if self.pass.moved(i) {
                     write(pos, i, self.x[i]);
                     write(vel, i, self.v[i]);
+                    // As the state now holds it, for the next collider (as a fresh read).
+                    self.v[i] = read_one(vel, i);
                 }
             }
         }
@@ -100,7 +114,7 @@ impl FaceState {
         }
         self.swept.resize(colliders.len(), 0.0);
         for (k, c) in colliders.iter().enumerate() {
-            let d = self.pass.max_depth(&c.frame.shape, &c.end, &self.x);
+            let d = self.pass.max_depth_in_step(&c.frame.shape, &c.end, &self.x);
             self.swept[k] = self.swept[k].max(d);
         }
         changed
