@@ -8,7 +8,9 @@
 // positions relative to a collider, every sdf and its threshold, normals,
 // reflected velocities, ray-sphere's entry and placed point, as the CPU does
 // them in f64; only the step's small motion d and a rotation by the f32
-// quaternion are f32. An f32 pre-test skips the points far from a collider.
+// quaternion are f32. An f32 pre-test skips the points far from a collider;
+// ahead of it, before any double-float work, a looser one in f32 alone
+// (`coarse_rel`) that lets every point through that the pre-test would.
 //
 // Per point and collider, for step s of S (1-based):
 // 1. Poses (§4.4): the step starts at the pose after substep s - 1 and ends at
@@ -653,6 +655,20 @@ fn translation_df(c: ColliderRecord, s: u32) -> Df3 {
 
 // ---- Responses ----
 
+// x - (translation after substep s) in f32 alone, and a bound on how far it
+// can be from the double-float one rounded to f32: 1e-4 of the magnitudes
+// involved, some 1000 times f32's rounding of them. The coarse tests reject
+// only what the pre-test after them rejects too; a NaN or an infinity either
+// makes both reject or lets the pre-test decide, as before.
+fn coarse_rel(c: ColliderRecord, x: Df3, s: u32) -> vec4<f32> {
+    var t = c.end_hi;
+    if s < params.substeps {
+        t = c.start_hi + c.motion * (f32(s) / f32(params.substeps));
+    }
+    let size = dot(abs(x.hi), vec3<f32>(1.0)) + dot(abs(c.start_hi) + abs(c.end_hi) + abs(c.motion), vec3<f32>(1.0));
+    return vec4<f32>(x.hi - t, 1e-4 * size);
+}
+
 // The paper's centre after substep s, start + motion s / S as the CPU
 // computes it in f64 (step 2), in double-float: s / S too, exactly enough.
 fn paper_centre(c: ColliderRecord, s: u32) -> Df3 {
@@ -735,9 +751,14 @@ struct Contact {
 // pre-test with a margin far above its rounding skips the far points.
 fn collide_paper_sphere(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
+    let big_r = c.collision_radius;
+    let coarse = coarse_rel(c, x, s);
+    let reach = big_r * 1.001 + coarse.w;
+    if !(dot(coarse.xyz, coarse.xyz) < reach * reach) {
+        return out;
+    }
     let centre = paper_centre(c, s);
     let rel = df3_sub(x, centre);
-    let big_r = c.collision_radius;
     let near = df3_f32(rel);
     if !(dot(near, near) < big_r * big_r * (1.0 + 1e-5)) {
         return out;
@@ -776,6 +797,11 @@ fn collide_paper_sphere(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> C
 // Step 3: reflect on any shape, at the step's end pose, in double-float:
 // the local position, the test sdf - o < 0, the normal and the reflection.
 fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
+    let coarse = coarse_rel(c, x, s);
+    let reach = c.reach * 1.001 + coarse.w;
+    if c.reach >= 0.0 && !(dot(coarse.xyz, coarse.xyz) <= reach * reach) {
+        return v;
+    }
     let rel = df3_sub(x, translation_df(c, s));
     let near = df3_f32(rel);
     if c.reach >= 0.0 && !(dot(near, near) <= c.reach * c.reach) {
@@ -793,13 +819,24 @@ fn collide_reflect(c: ColliderRecord, x: Df3, v: Df3, s: u32) -> Df3 {
 // Step 4: project.
 fn collide_project(c: ColliderRecord, x0: Df3, x: Df3, v: Df3, s: u32) -> Contact {
     var out = Contact(x, v);
+    let dx = (x.hi - x0.hi) + (x.lo - x0.lo);
+    let angle = c.turn.w / f32(params.substeps);
+    if c.reach >= 0.0 {
+        // 4.1's pre-test on coarse_rel: its far and moved are within
+        // coarse.w of 4.1's (moved: of each end's), so this bound is looser.
+        let coarse = coarse_rel(c, x, s);
+        let cfar = length(coarse.xyz);
+        let cmoved = length(coarse_rel(c, x, s - 1u).xyz - coarse.xyz);
+        let slack = 3.0 * coarse.w * (1.0 + abs(angle)) + 1e-3 * c.reach;
+        if cfar - length(dx) - cmoved - abs(angle) * cfar > c.reach + slack {
+            return out;
+        }
+    }
     let t_end = translation_df(c, s);
     let t_start = translation_df(c, s - 1u);
     let rel1 = df3_sub(x, t_end);
     let rel1f = df3_f32(rel1);
-    let dx = (x.hi - x0.hi) + (x.lo - x0.lo);
     let moved = df3_f32(df3_sub(t_end, t_start));
-    let angle = c.turn.w / f32(params.substeps);
     // 4.1, the pre-test: |d| <= |dx| + |moved| + |angle| |rel1|.
     let far = length(rel1f);
     if c.reach >= 0.0 && far - length(dx) - length(moved) - abs(angle) * far > c.reach {
