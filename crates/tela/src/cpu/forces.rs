@@ -61,9 +61,14 @@ impl<T: Real> FamilyT<T> {
 }
 
 /// What a force evaluation reads: the high parts at the step's start, the low
-/// parts (with stage offset) and the stage velocities of every point.
+/// parts (with stage offset) and the stage velocities, of points `start..`
+/// (every point, or the rows one block reads while other rows are written).
 #[derive(Clone, Copy)]
 pub struct StageInput<'a, T> {
+    /// The point the slices start at.
+    pub start: usize,
+    /// Points in the whole grid.
+    pub n: usize,
     pub hi: [&'a [T]; 3],
     pub lo: [&'a [T]; 3],
     pub v: [&'a [T]; 3],
@@ -117,7 +122,7 @@ impl<T: Real> Band<T> {
         rows: Range<usize>,
         buf_row: usize,
     ) {
-        let n_all = s.lo[0].len() as isize;
+        let n_all = s.n as isize;
         for (fam, force) in families.iter().zip(&mut self.force) {
             let lo = rows.start * nx;
             let hi = ((rows.end * nx) as isize).min(n_all - fam.offset).max(lo as isize) as usize;
@@ -181,6 +186,7 @@ impl<T: Real> Band<T> {
 /// Forces of `n` springs with first points `a0..a0 + n`.
 #[inline(always)]
 fn spring_run<T: Real>(fam: &FamilyT<T>, s: &StageInput<'_, T>, out: &mut Soa<T>, o0: usize, a0: usize, n: usize) {
+    let a0 = a0 - s.start;
     let b0 = (a0 as isize + fam.offset) as usize;
     let (hax, hay, haz) = (&s.hi[0][a0..a0 + n], &s.hi[1][a0..a0 + n], &s.hi[2][a0..a0 + n]);
     let (hbx, hby, hbz) = (&s.hi[0][b0..b0 + n], &s.hi[1][b0..b0 + n], &s.hi[2][b0..b0 + n]);

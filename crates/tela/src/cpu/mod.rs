@@ -9,9 +9,11 @@
 //! One step (docs/physics.md §2-5):
 //! 1. `difference_high_parts`: snapshot the high parts, which every stage's
 //!    springs read as `(hi_a - hi_b) + (lo_a - lo_b)` (fixed within a step).
-//! 2. Integrate: RK4 sweeps four times, each stage reading `x + h k` with the
-//!    offset `h k` in the low part (double-buffered, so bands never race);
-//!    symplectic Euler sweeps once; Verlet drifts, then sweeps once.
+//! 2. Integrate: RK4 runs four stages, each reading `x + h k` with the
+//!    offset `h k` in the low part (double-buffered), as one wavefront over
+//!    the rows, each stage two rows behind the one before (`wave`; four
+//!    sweeps where the bands are too thin for it); symplectic Euler sweeps
+//!    once; Verlet drifts, then sweeps once.
 //! 3. The last sweep adds the increments with two-sum into `hi + lo` and runs
 //!    the collision response on each block against every collider's pose at
 //!    this step, while the block is in cache.
@@ -30,9 +32,11 @@ mod forces;
 mod integrate;
 mod simd;
 mod soa;
+mod wave;
 mod xpbd;
 
 use std::any::Any;
+use std::ops::Range;
 
 pub use denormals::{flush_subnormals_on_this_thread, flushes_subnormals};
 pub use simd::SimdLevel;
@@ -118,6 +122,10 @@ pub struct CpuBackend<T: Real> {
     block_rows: usize,
     families: Vec<FamilyT<T>>,
     bands: Vec<Band<T>>,
+    /// RK4's scratch per band and stage when it runs as a wavefront (`wave`), else empty.
+    wave: Vec<[Band<T>; 4]>,
+    /// The largest family offset, in points.
+    reach: usize,
     inv_mass: Vec<T>,
     free: Vec<T>,
     gravity: [T; 3],
@@ -188,6 +196,7 @@ fn state_view<'a, T: Real>(
 }
 
 /// What every sweep shares.
+#[derive(Clone, Copy)]
 struct SweepCtx<'a, T> {
     nx: usize,
     block_rows: usize,
@@ -268,49 +277,64 @@ simd::dispatch! {
 /// One band, block by block: forces, gather, update, collision.
 #[inline(always)]
 fn sweep_band_body<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: StateView<'_, T>) {
-    let (nx, fams) = (ctx.nx, ctx.families);
     let rows = band.rows.clone();
-    // The two rows above the band: computed here (a halo), or zero above the grid.
-    let halo = rows.start.saturating_sub(2)..rows.start;
-    band.zero_force_rows(nx, 0..2 - halo.len());
-    if !halo.is_empty() && ctx.phases.has(Phase::Forces) {
-        band.spring_forces(nx, fams, ctx.input, halo.clone(), 2 - halo.len());
-    }
+    begin_rows(ctx, band, rows.start);
     let mut j0 = rows.start;
     while j0 < rows.end {
         let j1 = (j0 + ctx.block_rows).min(rows.end);
-        if ctx.phases.has(Phase::Forces) {
-            band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
-        }
-        let (p0, len) = (j0 * nx, (j1 - j0) * nx);
-        if ctx.phases.has(Phase::Gather) {
-            band.gather(fams, ctx.body, nx, p0, len);
-        }
-        let mut block = state.sub(p0 - state.start, len);
-        let contact = !ctx.colliders.is_empty() && ctx.update.moves_points() && ctx.phases.has(Phase::Collide);
-        if contact && ctx.prev.is_none() {
-            for d in 0..3 {
-                band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
-                band.prev_lo.c[d][..len].copy_from_slice(block.pos_lo[d]);
-            }
-        }
-        let kv = ctx.input.v.map(|c| &c[p0..p0 + len]);
-        if ctx.phases.has(Phase::Update) {
-            ctx.update.apply(&mut block, band.accel.refs().map(|c| &c[..len]), kv);
-        }
-        if contact {
-            let prev = match ctx.prev {
-                Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
-                None => [band.prev_hi.refs().map(|c| &c[..len]), band.prev_lo.refs().map(|c| &c[..len])],
-            };
-            collide_block(&mut block, prev, &ctx.body.free[p0..p0 + len], ctx.colliders);
-        }
-        if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
-            load_state_as_next(&mut block);
-        }
-        band.shift_force_rows(nx, j1 - j0);
+        let mut block = state.sub(j0 * ctx.nx - state.start, (j1 - j0) * ctx.nx);
+        sweep_block(ctx, band, &mut block, j0..j1);
         j0 = j1;
     }
+}
+
+/// Before rows from `start`: the forces of the two rows above, computed here
+/// (a halo), or zero above the grid.
+#[inline(always)]
+fn begin_rows<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, start: usize) {
+    let halo = start.saturating_sub(2)..start;
+    band.zero_force_rows(ctx.nx, 0..2 - halo.len());
+    if !halo.is_empty() && ctx.phases.has(Phase::Forces) {
+        band.spring_forces(ctx.nx, ctx.families, ctx.input, halo.clone(), 2 - halo.len());
+    }
+}
+
+/// One block of rows `j` (after the rows above it): forces, gather, update,
+/// collision; `block` holds the block's points of the state.
+#[inline(always)]
+fn sweep_block<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, block: &mut StateView<'_, T>, j: Range<usize>) {
+    let (nx, fams) = (ctx.nx, ctx.families);
+    let (j0, j1) = (j.start, j.end);
+    if ctx.phases.has(Phase::Forces) {
+        band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
+    }
+    let (p0, len) = (j0 * nx, (j1 - j0) * nx);
+    if ctx.phases.has(Phase::Gather) {
+        band.gather(fams, ctx.body, nx, p0, len);
+    }
+    let contact = !ctx.colliders.is_empty() && ctx.update.moves_points() && ctx.phases.has(Phase::Collide);
+    if contact && ctx.prev.is_none() {
+        for d in 0..3 {
+            band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
+            band.prev_lo.c[d][..len].copy_from_slice(block.pos_lo[d]);
+        }
+    }
+    let q0 = p0 - ctx.input.start;
+    let kv = ctx.input.v.map(|c| &c[q0..q0 + len]);
+    if ctx.phases.has(Phase::Update) {
+        ctx.update.apply(block, band.accel.refs().map(|c| &c[..len]), kv);
+    }
+    if contact {
+        let prev = match ctx.prev {
+            Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
+            None => [band.prev_hi.refs().map(|c| &c[..len]), band.prev_lo.refs().map(|c| &c[..len])],
+        };
+        collide_block(block, prev, &ctx.body.free[p0..p0 + len], ctx.colliders);
+    }
+    if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
+        load_state_as_next(block);
+    }
+    band.shift_force_rows(nx, j1 - j0);
 }
 
 /// Every collider in order: the paper's sphere methods on their fast path,
@@ -349,6 +373,14 @@ impl<T: Real> CpuBackend<T> {
         let bands: Vec<Band<T>> = (0..nbands)
             .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
             .collect();
+        let rk4 = scene.solver.integrator == Integrator::Rk4;
+        let wave = if rk4 && (nbands == 1 || ny / nbands >= wave::MIN_BAND_ROWS) {
+            let rows = bands.iter().map(|b| b.rows.clone());
+            rows.map(|r| std::array::from_fn(|_| Band::new(r.clone(), nx, block_rows, families.len()))).collect()
+        } else {
+            Vec::new()
+        };
+        let reach = families.iter().map(|f| f.offset.unsigned_abs()).max().unwrap_or(0);
         let zeros = || StageBuffers { lo: Soa::zeros(n), v: Soa::zeros(n) };
         let inv_mass: Vec<T> = fabric.inv_mass.iter().map(|&m| T::of(m)).collect();
         let xpbd = (scene.solver.integrator == Integrator::Xpbd).then(|| {
@@ -364,6 +396,8 @@ impl<T: Real> CpuBackend<T> {
             block_rows,
             families,
             bands,
+            wave,
+            reach,
             inv_mass,
             free: fabric.inv_mass.iter().map(|&m| if m > 0.0 { T::one() } else { T::zero() }).collect(),
             gravity: scene.solver.gravity_m_s2.map(T::of),
@@ -416,7 +450,13 @@ impl<T: Real> CpuBackend<T> {
             nx: self.nx,
             block_rows: self.block_rows,
             families: &self.families,
-            input: StageInput { hi: self.hi0.refs(), lo: cur.lo.refs(), v: cur.v.refs() },
+            input: StageInput {
+                start: 0,
+                n: self.hi0.c[0].len(),
+                hi: self.hi0.refs(),
+                lo: cur.lo.refs(),
+                v: cur.v.refs(),
+            },
             body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
             update,
             colliders: if collide { &self.step_colliders } else { &[] },
@@ -435,10 +475,57 @@ impl<T: Real> CpuBackend<T> {
         let dt = self.dt;
         let half = dt * T::of(0.5);
         let two = T::of(2.0);
-        self.sweep(Update::Rk4Stage { w: T::one(), h: half }, false);
-        self.sweep(Update::Rk4Stage { w: two, h: half }, false);
-        self.sweep(Update::Rk4Stage { w: two, h: dt }, false);
-        self.sweep(Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) }, true);
+        let updates = [
+            Update::Rk4Stage { w: T::one(), h: half },
+            Update::Rk4Stage { w: two, h: half },
+            Update::Rk4Stage { w: two, h: dt },
+            Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) },
+        ];
+        if !self.wave.is_empty() {
+            return self.rk4_wave(updates);
+        }
+        for (s, u) in updates.into_iter().enumerate() {
+            self.sweep(u, s == 3);
+        }
+    }
+
+    /// The four stages as one wavefront (`wave`): the same bits as four sweeps.
+    fn rk4_wave(&mut self, updates: [Update<T>; 4]) {
+        let hi0 = self.hi0.refs();
+        let base = SweepCtx {
+            nx: self.nx,
+            block_rows: self.block_rows,
+            families: &self.families,
+            input: StageInput { start: 0, n: hi0[0].len(), hi: hi0, lo: hi0, v: hi0 },
+            body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
+            update: updates[0],
+            colliders: &[],
+            prev: None,
+            simd: self.simd,
+            phases: Phases::ALL,
+        };
+        let raw = wave::Raw::of;
+        let [a, b] = &mut self.stage;
+        let w = wave::WaveCtx {
+            base,
+            ny: hi0[0].len() / self.nx,
+            reach: self.reach,
+            updates,
+            colliders: &self.step_colliders,
+            hi0,
+            stage: [[raw(&mut a.lo), raw(&mut a.v)], [raw(&mut b.lo), raw(&mut b.v)]],
+            cur: self.cur,
+            state: [
+                raw(&mut self.pos.hi),
+                raw(&mut self.pos.lo),
+                raw(&mut self.vel.hi),
+                raw(&mut self.vel.lo),
+                raw(&mut self.sum_x),
+                raw(&mut self.sum_v),
+            ],
+        };
+        let rows: Vec<_> = self.bands.iter().map(|b| b.rows.clone()).collect();
+        wave::wave_step(&w, &mut self.wave, &rows, self.parallel);
     }
 
     fn verlet_step(&mut self) {
@@ -508,7 +595,7 @@ impl<T: Real> CpuBackend<T> {
     pub fn subnormals(&self) -> usize {
         let state = [&self.pos.hi, &self.pos.lo, &self.vel.hi, &self.vel.lo, &self.sum_x, &self.sum_v, &self.accel];
         let stages = self.stage.iter().flat_map(|s| [&s.lo, &s.v]);
-        let bands = self.bands.iter().flat_map(|b| b.scratch());
+        let bands = self.bands.iter().chain(self.wave.iter().flatten()).flat_map(|b| b.scratch());
         state
             .into_iter()
             .chain(stages)
