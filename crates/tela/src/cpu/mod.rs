@@ -8,7 +8,9 @@
 //!
 //! One step (docs/physics.md §2-5):
 //! 1. `difference_high_parts`: snapshot the high parts, which every stage's
-//!    springs read as `(hi_a - hi_b) + (lo_a - lo_b)` (fixed within a step).
+//!    springs read as `(hi_a - hi_b) + (lo_a - lo_b)` (fixed within a step);
+//!    RK4's wavefront leaves the next step's snapshot behind it, so this only
+//!    runs after something else has moved points.
 //! 2. Integrate: RK4 runs four stages, each reading `x + h k` with the
 //!    offset `h k` in the low part (double-buffered), as one wavefront over
 //!    the rows, each stage two rows behind the one before (`wave`; four
@@ -134,6 +136,9 @@ pub struct CpuBackend<T: Real> {
     vel: Compensated<T>,
     /// The high parts of `pos` at the step's start (the last stage rewrites `pos`).
     hi0: Soa<T>,
+    /// Whether `hi0` holds `pos.hi` already (after RK4's wavefront, which writes
+    /// it, as long as nothing else has moved a point since).
+    hi0_fresh: bool,
     /// Stage input, double-buffered: sweeps read `stage[cur]`, write the other.
     stage: [StageBuffers<T>; 2],
     cur: usize,
@@ -405,6 +410,7 @@ impl<T: Real> CpuBackend<T> {
             pos: Compensated::from_f64(&fabric.rest_positions),
             vel: Compensated::from_f64(&vec![[0.0; 3]; n]),
             hi0: Soa::zeros(n),
+            hi0_fresh: false,
             stage: [zeros(), zeros()],
             cur: 0,
             sum_x: Soa::zeros(n),
@@ -491,12 +497,12 @@ impl<T: Real> CpuBackend<T> {
 
     /// The four stages as one wavefront (`wave`): the same bits as four sweeps.
     fn rk4_wave(&mut self, updates: [Update<T>; 4]) {
-        let hi0 = self.hi0.refs();
+        let n = self.hi0.c[0].len();
         let base = SweepCtx {
             nx: self.nx,
             block_rows: self.block_rows,
             families: &self.families,
-            input: StageInput { start: 0, n: hi0[0].len(), hi: hi0, lo: hi0, v: hi0 },
+            input: StageInput { start: 0, n, hi: [&[]; 3], lo: [&[]; 3], v: [&[]; 3] },
             body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
             update: updates[0],
             colliders: &[],
@@ -508,11 +514,11 @@ impl<T: Real> CpuBackend<T> {
         let [a, b] = &mut self.stage;
         let w = wave::WaveCtx {
             base,
-            ny: hi0[0].len() / self.nx,
+            ny: n / self.nx,
             reach: self.reach,
             updates,
             colliders: &self.step_colliders,
-            hi0,
+            hi0: raw(&mut self.hi0),
             stage: [[raw(&mut a.lo), raw(&mut a.v)], [raw(&mut b.lo), raw(&mut b.v)]],
             cur: self.cur,
             state: [
@@ -526,6 +532,7 @@ impl<T: Real> CpuBackend<T> {
         };
         let rows: Vec<_> = self.bands.iter().map(|b| b.rows.clone()).collect();
         wave::wave_step(&w, &mut self.wave, &rows, self.parallel);
+        self.hi0_fresh = true;
     }
 
     fn verlet_step(&mut self) {
@@ -549,6 +556,8 @@ impl<T: Real> CpuBackend<T> {
 
     /// Makes the state itself the current stage input.
     fn load_state_stage(&mut self) {
+        // The state was written outside a step: the high parts change.
+        self.hi0_fresh = false;
         let cur = &mut self.stage[self.cur];
         cur.lo.copy_from(&self.pos.lo);
         for d in 0..3 {
@@ -560,7 +569,10 @@ impl<T: Real> CpuBackend<T> {
     fn step(&mut self) {
         match self.scene.solver.integrator {
             Integrator::Rk4 => {
-                self.difference_high_parts();
+                if !self.hi0_fresh {
+                    self.difference_high_parts();
+                }
+                self.hi0_fresh = false;
                 self.rk4_step();
             }
             Integrator::SymplecticEuler => {
@@ -586,6 +598,7 @@ impl<T: Real> CpuBackend<T> {
     pub fn time_phase(&mut self, phase: Phase) {
         let update = Update::Rk4Finish { w: T::one(), sixth: self.dt / T::of(6.0) };
         let parallel = std::mem::replace(&mut self.parallel, false);
+        self.hi0_fresh = false;
         self.sweep_phases(update, true, Phases(Some(phase)));
         self.parallel = parallel;
     }

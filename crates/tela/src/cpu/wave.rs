@@ -20,6 +20,11 @@
 //! 2. Then, at each seam `m`, one thread runs stages 1, 2, 3 in turn on rows
 //!    `m - 2 s..m + 2 s`; seams are at least [`MIN_BAND_ROWS`] apart.
 //!
+//! The last stage also leaves the next step's snapshot of the high parts
+//! (`hi0`) behind it, row by row once its own springs are through with them:
+//! in step 1 except the 8 rows each side of a seam, which step 2's springs
+//! still read, and those at the end of step 2.
+//!
 //! Safe Rust cannot lend one thread rows of a buffer whose other rows another
 //! thread writes while the slices index the whole grid, so the stage
 //! buffers and the state are shared as raw pointers ([`Raw`]) and each block
@@ -88,7 +93,11 @@ pub struct WaveCtx<'a, T> {
     pub updates: [Update<T>; 4],
     /// The last stage's colliders.
     pub colliders: &'a [super::StepCollider],
-    pub hi0: [&'a [T]; 3],
+    /// The high parts at the step's start; the last stage writes the step's
+    /// end into each block once its own springs have read them, so that the
+    /// next step starts with them (read only by the springs, which the rows
+    /// behind the last stage are through with).
+    pub hi0: Raw<T>,
     /// Stage buffers `[lo, v]`; stage `s` reads `stage[(cur + s) % 2]`.
     pub stage: [[Raw<T>; 2]; 2],
     pub cur: usize,
@@ -117,8 +126,8 @@ impl<'a, T: Real> WaveCtx<'a, T> {
             input: StageInput {
                 start: pts.start,
                 n: self.ny * self.base.nx,
-                hi: self.hi0.map(|c| &c[pts.clone()]),
                 // SAFETY: the caller's.
+                hi: unsafe { self.hi0.get(pts.clone()) },
                 lo: unsafe { lo.get(pts.clone()) },
                 v: unsafe { v.get(pts) },
             },
@@ -128,14 +137,16 @@ impl<'a, T: Real> WaveCtx<'a, T> {
         }
     }
 
-    /// Stage `s` on rows `rows`, with its halo first when `begin`.
+    /// Stage `s` on rows `rows`, with its halo first when `begin`; the last
+    /// stage then stores the rows' high parts that lie in `hi0_rows`.
     /// # Safety
     /// Stage `s - 1` has written rows `..rows.end + 2` (all of them at the
     /// grid's end), and no other thread touches the rows' state or stage `s`'s
     /// output there, or its input at `input_points(rows)` (and two rows above
-    /// when `begin`).
+    /// when `begin`); nobody else touches `hi0` at the rows stored, nor reads
+    /// them later in this step.
     #[inline(always)]
-    unsafe fn run(&self, s: usize, band: &mut Band<T>, rows: Range<usize>, begin: bool) {
+    unsafe fn run(&self, s: usize, band: &mut Band<T>, rows: Range<usize>, begin: bool, hi0_rows: &Range<usize>) {
         let nx = self.base.nx;
         if begin {
             let halo = rows.start.saturating_sub(2)..rows.start;
@@ -143,8 +154,6 @@ impl<'a, T: Real> WaveCtx<'a, T> {
             let ctx = unsafe { self.stage_ctx(s, self.input_points(halo)) };
             begin_rows(&ctx, band, rows.start);
         }
-        // SAFETY: the caller's.
-        let ctx = unsafe { self.stage_ctx(s, self.input_points(rows.clone())) };
         let pts = rows.start * nx..rows.end * nx;
         let [lo, v] = self.stage[(self.cur + s + 1) % 2];
         let [ph, pl, vh, vl, sx, sv] = self.state;
@@ -159,11 +168,37 @@ impl<'a, T: Real> WaveCtx<'a, T> {
                 sum_x: sx.get_mut(pts.clone()),
                 sum_v: sv.get_mut(pts.clone()),
                 next_lo: lo.get_mut(pts.clone()),
-                next_v: v.get_mut(pts),
+                next_v: v.get_mut(pts.clone()),
                 cache: [&mut [], &mut [], &mut []],
             }
         };
-        sweep_block(&ctx, band, &mut block, rows);
+        {
+            // SAFETY: the caller's.
+            let ctx = unsafe { self.stage_ctx(s, self.input_points(rows.clone())) };
+            sweep_block(&ctx, band, &mut block, rows.clone());
+        }
+        if s == 3 {
+            let keep = rows.start.max(hi0_rows.start)..rows.end.min(hi0_rows.end);
+            // SAFETY: the caller's; the block's own springs are done with
+            // these rows (`ctx` is gone).
+            unsafe { self.store_hi0(keep) };
+        }
+    }
+
+    /// The state's high parts at rows `rows` into `hi0`, for the next step.
+    /// # Safety
+    /// Nobody reads or writes the rows' `hi0` or writes their `pos_hi` meanwhile.
+    #[inline(always)]
+    unsafe fn store_hi0(&self, rows: Range<usize>) {
+        if rows.start >= rows.end {
+            return;
+        }
+        let pts = rows.start * self.base.nx..rows.end * self.base.nx;
+        // SAFETY: the caller's.
+        let (hi0, hi) = unsafe { (self.hi0.get_mut(pts.clone()), self.state[0].get(pts)) };
+        for d in 0..3 {
+            hi0[d].copy_from_slice(hi[d]);
+        }
     }
 }
 
@@ -178,7 +213,10 @@ impl<'a, T: Real> WaveCtx<'a, T> {
 /// on both sides of the seam (`e - 2 s <= e + 2 (s + 1) - 2`, and
 /// `e - 2 (s + 1) + 2 <= e + 2 s`). The rows of the state and the sums that a
 /// band touches are its own.
-pub fn seam_ranges(rows: &Range<usize>, ny: usize) -> [Range<usize>; 4] {
+///
+/// The fifth range: the rows whose high parts the band stores into `hi0` in
+/// step 1, all but the 8 by a seam, which step 2's springs read there.
+pub fn seam_ranges(rows: &Range<usize>, ny: usize) -> [Range<usize>; 5] {
     std::array::from_fn(|s| {
         let start = if rows.start == 0 { 0 } else { rows.start + 2 * s };
         let end = if rows.end == ny { ny } else { rows.end - 2 * s };
@@ -188,7 +226,7 @@ pub fn seam_ranges(rows: &Range<usize>, ny: usize) -> [Range<usize>; 4] {
 
 simd::dispatch! {
     /// Step 1 on one band at the backend's SIMD level.
-    fn wave_band<T: Real>(w: &WaveCtx<'_, T>, bands: &mut [Band<T>; 4], ranges: &[Range<usize>; 4]) => wave_band_body
+    fn wave_band<T: Real>(w: &WaveCtx<'_, T>, bands: &mut [Band<T>; 4], ranges: &[Range<usize>; 5]) => wave_band_body
 }
 
 simd::dispatch! {
@@ -198,9 +236,10 @@ simd::dispatch! {
 
 /// The four stages on `ranges`, each as far as the stage before it allows.
 #[inline(always)]
-fn wave_band_body<T: Real>(w: &WaveCtx<'_, T>, bands: &mut [Band<T>; 4], ranges: &[Range<usize>; 4]) {
+fn wave_band_body<T: Real>(w: &WaveCtx<'_, T>, bands: &mut [Band<T>; 4], ranges: &[Range<usize>; 5]) {
     let block = w.base.block_rows;
-    let mut done = ranges.clone().map(|r| r.start);
+    let hi0_rows = &ranges[4];
+    let mut done: [usize; 4] = std::array::from_fn(|s| ranges[s].start);
     loop {
         let mut moved = false;
         for s in 0..4 {
@@ -217,7 +256,7 @@ fn wave_band_body<T: Real>(w: &WaveCtx<'_, T>, bands: &mut [Band<T>; 4], ranges:
                 // end), stage `s + 1` behind `done[s] - 2`, which keeps their
                 // writes from the rows stage `s` reads (module doc); other
                 // bands keep off these rows (`seam_ranges`).
-                unsafe { w.run(s, &mut bands[s], done[s]..j1, done[s] == r.start) };
+                unsafe { w.run(s, &mut bands[s], done[s]..j1, done[s] == r.start, hi0_rows) };
                 done[s] = j1;
                 moved = true;
             }
@@ -239,11 +278,16 @@ fn wave_seam_body<T: Real>(w: &WaveCtx<'_, T>, bands: &mut [Band<T>; 4], m: usiz
             let j1 = (j0 + w.base.block_rows).min(r.end);
             // SAFETY: step 1 is done on every band; stage `s - 1` has run on
             // rows `m - 2 s + 2..m + 2 s - 2` here and on the rest in step 1;
-            // other seams touch rows at least 2 away from
-            // `m - 2 s - 2..m + 2 s + 2` (`MIN_BAND_ROWS`).
-            unsafe { w.run(s, &mut bands[s], j0..j1, j0 == r.start) };
+            // another seam `m'` touches only rows `m' - 8..m' + 8`, disjoint
+            // from `m - 8..m + 8` (`MIN_BAND_ROWS`).
+            unsafe { w.run(s, &mut bands[s], j0..j1, j0 == r.start, &r) };
             j0 = j1;
         }
+    }
+    // SAFETY: the strips are done; these rows are this seam's (`seam_ranges`).
+    unsafe {
+        w.store_hi0(m - 8..m - 6);
+        w.store_hi0(m + 6..m + 8);
     }
 }
 
