@@ -14,7 +14,7 @@
 //! 2. Integrate: RK4 runs four stages, each reading `x + h k` with the
 //!    offset `h k` in the low part (double-buffered), as one wavefront over
 //!    the rows, each stage two rows behind the one before (`wave`; four
-//!    sweeps where the bands are too thin for it); symplectic Euler sweeps
+//!    sweeps for small cloths, or bands too thin for it); symplectic Euler sweeps
 //!    once; Verlet drifts, then sweeps once.
 //! 3. The last sweep adds the increments with two-sum into `hi + lo` and runs
 //!    the collision response on each block against every collider's pose at
@@ -61,6 +61,11 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 pub const PARALLEL_POINTS: usize = 4096;
 /// Points per block of a sweep (the block's temporaries stay in L1/L2).
 const BLOCK_POINTS: usize = 1024;
+/// RK4 runs as a wavefront (`wave`) when each state array has at least this
+/// many bytes: below it, the three dozen arrays fit in L2 anyway (2 MiB on the
+/// Xeon measured), and four sweeps of fewer, larger blocks were 2-4 % faster
+/// (32 x 32 and 64 x 64, f32); from 256 x 256 up the wavefront is 15-25 % faster.
+const WAVE_BYTES: usize = 64 * 1024;
 
 /// Tunables of the CPU backend.
 #[derive(Debug, Clone, Copy)]
@@ -379,7 +384,8 @@ impl<T: Real> CpuBackend<T> {
             .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
             .collect();
         let rk4 = scene.solver.integrator == Integrator::Rk4;
-        let wave = if rk4 && (nbands == 1 || ny / nbands >= wave::MIN_BAND_ROWS) {
+        let big = n * std::mem::size_of::<T>() >= WAVE_BYTES;
+        let wave = if rk4 && big && (nbands == 1 || ny / nbands >= wave::MIN_BAND_ROWS) {
             let rows = bands.iter().map(|b| b.rows.clone());
             rows.map(|r| std::array::from_fn(|_| Band::new(r.clone(), nx, block_rows, families.len()))).collect()
         } else {
