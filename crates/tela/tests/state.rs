@@ -102,6 +102,29 @@ fn one_two_and_four_threads_give_the_same_bits() {
     }
 }
 
+#[test]
+fn rk4s_wavefront_gives_the_bits_of_four_sweeps() {
+    // 128 x 128: big enough for the wavefront, in contact after a few frames;
+    // 4 threads give bands of 32 rows, with three seams.
+    let mut s = scene("paper-moving", Integrator::Rk4);
+    s.cloth.nx = 128;
+    s.cloth.ny = 128;
+    for precision in [Precision::F32, Precision::F64] {
+        let run = |threads, wavefront| {
+            let options = tela::CpuOptions { threads, wavefront, swept_faces: false, ..tela::CpuOptions::default() };
+            let mut sim = Simulation::new(&s, tela::cpu_backend_with(&s, precision, options));
+            continue_run(&mut sim, 8);
+            assert!(in_contact(&mut sim), "the cloth reaches the sphere");
+            sim.state().expect("state")
+        };
+        let sweeps = run(1, false);
+        for (threads, wavefront) in [(2, false), (1, true), (2, true), (3, true), (4, true)] {
+            let what = format!("{} threads, wavefront {wavefront}, {}", threads, precision.name());
+            assert!(run(threads, wavefront) == sweeps, "{what}: not the bits of four sweeps on one thread");
+        }
+    }
+}
+
 fn same_bits_on_1_2_4_threads(s: &Scene, frames: u64) {
     for precision in [Precision::F32, Precision::F64] {
         let states: Vec<tela::State> = [1, 2, 4]

@@ -87,6 +87,10 @@ pub struct CpuOptions {
     pub swept_faces: bool,
     /// Compute it in the f32 backend too (`TELA_SWEPT_FACES=1`).
     pub swept_faces_f32: bool,
+    /// Run RK4 as a wavefront on cloths big enough for it to pay (default:
+    /// true, or the `TELA_WAVEFRONT` environment variable: `0` off); the same
+    /// bits either way.
+    pub wavefront: bool,
 }
 
 impl Default for CpuOptions {
@@ -107,7 +111,8 @@ impl Default for CpuOptions {
         let swept = std::env::var("TELA_SWEPT_FACES").ok();
         let swept_faces = swept.as_deref() != Some("0");
         let swept_faces_f32 = swept.as_deref() == Some("1");
-        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd, swept_faces, swept_faces_f32 }
+        let wavefront = std::env::var("TELA_WAVEFRONT").ok().as_deref() != Some("0");
+        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd, swept_faces, swept_faces_f32, wavefront }
     }
 }
 
@@ -385,7 +390,7 @@ impl<T: Real> CpuBackend<T> {
             .collect();
         let rk4 = scene.solver.integrator == Integrator::Rk4;
         let big = n * std::mem::size_of::<T>() >= WAVE_BYTES;
-        let wave = if rk4 && big && (nbands == 1 || ny / nbands >= wave::MIN_BAND_ROWS) {
+        let wave = if rk4 && big && options.wavefront && (nbands == 1 || ny / nbands >= wave::MIN_BAND_ROWS) {
             let rows = bands.iter().map(|b| b.rows.clone());
             rows.map(|r| std::array::from_fn(|_| Band::new(r.clone(), nx, block_rows, families.len()))).collect()
         } else {
