@@ -8,10 +8,14 @@
 //!
 //! One step (docs/physics.md §2-5):
 //! 1. `difference_high_parts`: snapshot the high parts, which every stage's
-//!    springs read as `(hi_a - hi_b) + (lo_a - lo_b)` (fixed within a step).
-//! 2. Integrate: RK4 sweeps four times, each stage reading `x + h k` with the
-//!    offset `h k` in the low part (double-buffered, so bands never race);
-//!    symplectic Euler sweeps once; Verlet drifts, then sweeps once.
+//!    springs read as `(hi_a - hi_b) + (lo_a - lo_b)` (fixed within a step);
+//!    RK4's wavefront leaves the next step's snapshot behind it, so this only
+//!    runs after something else has moved points.
+//! 2. Integrate: RK4 runs four stages, each reading `x + h k` with the
+//!    offset `h k` in the low part (double-buffered), as one wavefront over
+//!    the rows, each stage two rows behind the one before (`wave`; four
+//!    sweeps for small cloths, or bands too thin for it); symplectic Euler sweeps
+//!    once; Verlet drifts, then sweeps once.
 //! 3. The last sweep adds the increments with two-sum into `hi + lo` and runs
 //!    the collision response on each block against every collider's pose at
 //!    this step, while the block is in cache.
@@ -30,9 +34,11 @@ mod forces;
 mod integrate;
 mod simd;
 mod soa;
+mod wave;
 mod xpbd;
 
 use std::any::Any;
+use std::ops::Range;
 
 pub use denormals::{flush_subnormals_on_this_thread, flushes_subnormals};
 pub use simd::SimdLevel;
@@ -55,6 +61,11 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 pub const PARALLEL_POINTS: usize = 4096;
 /// Points per block of a sweep (the block's temporaries stay in L1/L2).
 const BLOCK_POINTS: usize = 1024;
+/// RK4 runs as a wavefront (`wave`) when each state array has at least this
+/// many bytes: below it, the three dozen arrays fit in L2 anyway (2 MiB on the
+/// Xeon measured), and four sweeps of fewer, larger blocks were 2-4 % faster
+/// (32 x 32 and 64 x 64, f32); from 256 x 256 up the wavefront is 15-25 % faster.
+const WAVE_BYTES: usize = 64 * 1024;
 
 /// Tunables of the CPU backend.
 #[derive(Debug, Clone, Copy)]
@@ -76,6 +87,10 @@ pub struct CpuOptions {
     pub swept_faces: bool,
     /// Compute it in the f32 backend too (`TELA_SWEPT_FACES=1`).
     pub swept_faces_f32: bool,
+    /// Run RK4 as a wavefront on cloths big enough for it to pay (default:
+    /// true, or the `TELA_WAVEFRONT` environment variable: `0` off); the same
+    /// bits either way.
+    pub wavefront: bool,
 }
 
 impl Default for CpuOptions {
@@ -96,7 +111,8 @@ impl Default for CpuOptions {
         let swept = std::env::var("TELA_SWEPT_FACES").ok();
         let swept_faces = swept.as_deref() != Some("0");
         let swept_faces_f32 = swept.as_deref() == Some("1");
-        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd, swept_faces, swept_faces_f32 }
+        let wavefront = std::env::var("TELA_WAVEFRONT").ok().as_deref() != Some("0");
+        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd, swept_faces, swept_faces_f32, wavefront }
     }
 }
 
@@ -118,6 +134,10 @@ pub struct CpuBackend<T: Real> {
     block_rows: usize,
     families: Vec<FamilyT<T>>,
     bands: Vec<Band<T>>,
+    /// RK4's scratch per band and stage when it runs as a wavefront (`wave`), else empty.
+    wave: Vec<[Band<T>; 4]>,
+    /// The largest family offset, in points.
+    reach: usize,
     inv_mass: Vec<T>,
     free: Vec<T>,
     gravity: [T; 3],
@@ -126,6 +146,9 @@ pub struct CpuBackend<T: Real> {
     vel: Compensated<T>,
     /// The high parts of `pos` at the step's start (the last stage rewrites `pos`).
     hi0: Soa<T>,
+    /// Whether `hi0` holds `pos.hi` already (after RK4's wavefront, which writes
+    /// it, as long as nothing else has moved a point since).
+    hi0_fresh: bool,
     /// Stage input, double-buffered: sweeps read `stage[cur]`, write the other.
     stage: [StageBuffers<T>; 2],
     cur: usize,
@@ -188,6 +211,7 @@ fn state_view<'a, T: Real>(
 }
 
 /// What every sweep shares.
+#[derive(Clone, Copy)]
 struct SweepCtx<'a, T> {
     nx: usize,
     block_rows: usize,
@@ -268,49 +292,64 @@ simd::dispatch! {
 /// One band, block by block: forces, gather, update, collision.
 #[inline(always)]
 fn sweep_band_body<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, mut state: StateView<'_, T>) {
-    let (nx, fams) = (ctx.nx, ctx.families);
     let rows = band.rows.clone();
-    // The two rows above the band: computed here (a halo), or zero above the grid.
-    let halo = rows.start.saturating_sub(2)..rows.start;
-    band.zero_force_rows(nx, 0..2 - halo.len());
-    if !halo.is_empty() && ctx.phases.has(Phase::Forces) {
-        band.spring_forces(nx, fams, ctx.input, halo.clone(), 2 - halo.len());
-    }
+    begin_rows(ctx, band, rows.start);
     let mut j0 = rows.start;
     while j0 < rows.end {
         let j1 = (j0 + ctx.block_rows).min(rows.end);
-        if ctx.phases.has(Phase::Forces) {
-            band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
-        }
-        let (p0, len) = (j0 * nx, (j1 - j0) * nx);
-        if ctx.phases.has(Phase::Gather) {
-            band.gather(fams, ctx.body, nx, p0, len);
-        }
-        let mut block = state.sub(p0 - state.start, len);
-        let contact = !ctx.colliders.is_empty() && ctx.update.moves_points() && ctx.phases.has(Phase::Collide);
-        if contact && ctx.prev.is_none() {
-            for d in 0..3 {
-                band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
-                band.prev_lo.c[d][..len].copy_from_slice(block.pos_lo[d]);
-            }
-        }
-        let kv = ctx.input.v.map(|c| &c[p0..p0 + len]);
-        if ctx.phases.has(Phase::Update) {
-            ctx.update.apply(&mut block, band.accel.refs().map(|c| &c[..len]), kv);
-        }
-        if contact {
-            let prev = match ctx.prev {
-                Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
-                None => [band.prev_hi.refs().map(|c| &c[..len]), band.prev_lo.refs().map(|c| &c[..len])],
-            };
-            collide_block(&mut block, prev, &ctx.body.free[p0..p0 + len], ctx.colliders);
-        }
-        if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
-            load_state_as_next(&mut block);
-        }
-        band.shift_force_rows(nx, j1 - j0);
+        let mut block = state.sub(j0 * ctx.nx - state.start, (j1 - j0) * ctx.nx);
+        sweep_block(ctx, band, &mut block, j0..j1);
         j0 = j1;
     }
+}
+
+/// Before rows from `start`: the forces of the two rows above, computed here
+/// (a halo), or zero above the grid.
+#[inline(always)]
+fn begin_rows<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, start: usize) {
+    let halo = start.saturating_sub(2)..start;
+    band.zero_force_rows(ctx.nx, 0..2 - halo.len());
+    if !halo.is_empty() && ctx.phases.has(Phase::Forces) {
+        band.spring_forces(ctx.nx, ctx.families, ctx.input, halo.clone(), 2 - halo.len());
+    }
+}
+
+/// One block of rows `j` (after the rows above it): forces, gather, update,
+/// collision; `block` holds the block's points of the state.
+#[inline(always)]
+fn sweep_block<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, block: &mut StateView<'_, T>, j: Range<usize>) {
+    let (nx, fams) = (ctx.nx, ctx.families);
+    let (j0, j1) = (j.start, j.end);
+    if ctx.phases.has(Phase::Forces) {
+        band.spring_forces(nx, fams, ctx.input, j0..j1, 2);
+    }
+    let (p0, len) = (j0 * nx, (j1 - j0) * nx);
+    if ctx.phases.has(Phase::Gather) {
+        band.gather(fams, ctx.body, nx, p0, len);
+    }
+    let contact = !ctx.colliders.is_empty() && ctx.update.moves_points() && ctx.phases.has(Phase::Collide);
+    if contact && ctx.prev.is_none() {
+        for d in 0..3 {
+            band.prev_hi.c[d][..len].copy_from_slice(block.pos_hi[d]);
+            band.prev_lo.c[d][..len].copy_from_slice(block.pos_lo[d]);
+        }
+    }
+    let q0 = p0 - ctx.input.start;
+    let kv = ctx.input.v.map(|c| &c[q0..q0 + len]);
+    if ctx.phases.has(Phase::Update) {
+        ctx.update.apply(block, band.accel.refs().map(|c| &c[..len]), kv);
+    }
+    if contact {
+        let prev = match ctx.prev {
+            Some([hi, lo]) => [hi.map(|c| &c[p0..p0 + len]), lo.map(|c| &c[p0..p0 + len])],
+            None => [band.prev_hi.refs().map(|c| &c[..len]), band.prev_lo.refs().map(|c| &c[..len])],
+        };
+        collide_block(block, prev, &ctx.body.free[p0..p0 + len], ctx.colliders);
+    }
+    if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
+        load_state_as_next(block);
+    }
+    band.shift_force_rows(nx, j1 - j0);
 }
 
 /// Every collider in order: the paper's sphere methods on their fast path,
@@ -349,6 +388,15 @@ impl<T: Real> CpuBackend<T> {
         let bands: Vec<Band<T>> = (0..nbands)
             .map(|b| Band::new(b * ny / nbands..(b + 1) * ny / nbands, nx, block_rows, families.len()))
             .collect();
+        let rk4 = scene.solver.integrator == Integrator::Rk4;
+        let big = n * std::mem::size_of::<T>() >= WAVE_BYTES;
+        let wave = if rk4 && big && options.wavefront && (nbands == 1 || ny / nbands >= wave::MIN_BAND_ROWS) {
+            let rows = bands.iter().map(|b| b.rows.clone());
+            rows.map(|r| std::array::from_fn(|_| Band::new(r.clone(), nx, block_rows, families.len()))).collect()
+        } else {
+            Vec::new()
+        };
+        let reach = families.iter().map(|f| f.offset.unsigned_abs()).max().unwrap_or(0);
         let zeros = || StageBuffers { lo: Soa::zeros(n), v: Soa::zeros(n) };
         let inv_mass: Vec<T> = fabric.inv_mass.iter().map(|&m| T::of(m)).collect();
         let xpbd = (scene.solver.integrator == Integrator::Xpbd).then(|| {
@@ -364,6 +412,8 @@ impl<T: Real> CpuBackend<T> {
             block_rows,
             families,
             bands,
+            wave,
+            reach,
             inv_mass,
             free: fabric.inv_mass.iter().map(|&m| if m > 0.0 { T::one() } else { T::zero() }).collect(),
             gravity: scene.solver.gravity_m_s2.map(T::of),
@@ -371,6 +421,7 @@ impl<T: Real> CpuBackend<T> {
             pos: Compensated::from_f64(&fabric.rest_positions),
             vel: Compensated::from_f64(&vec![[0.0; 3]; n]),
             hi0: Soa::zeros(n),
+            hi0_fresh: false,
             stage: [zeros(), zeros()],
             cur: 0,
             sum_x: Soa::zeros(n),
@@ -416,7 +467,13 @@ impl<T: Real> CpuBackend<T> {
             nx: self.nx,
             block_rows: self.block_rows,
             families: &self.families,
-            input: StageInput { hi: self.hi0.refs(), lo: cur.lo.refs(), v: cur.v.refs() },
+            input: StageInput {
+                start: 0,
+                n: self.hi0.c[0].len(),
+                hi: self.hi0.refs(),
+                lo: cur.lo.refs(),
+                v: cur.v.refs(),
+            },
             body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
             update,
             colliders: if collide { &self.step_colliders } else { &[] },
@@ -435,10 +492,58 @@ impl<T: Real> CpuBackend<T> {
         let dt = self.dt;
         let half = dt * T::of(0.5);
         let two = T::of(2.0);
-        self.sweep(Update::Rk4Stage { w: T::one(), h: half }, false);
-        self.sweep(Update::Rk4Stage { w: two, h: half }, false);
-        self.sweep(Update::Rk4Stage { w: two, h: dt }, false);
-        self.sweep(Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) }, true);
+        let updates = [
+            Update::Rk4Stage { w: T::one(), h: half },
+            Update::Rk4Stage { w: two, h: half },
+            Update::Rk4Stage { w: two, h: dt },
+            Update::Rk4Finish { w: T::one(), sixth: dt / T::of(6.0) },
+        ];
+        if !self.wave.is_empty() {
+            return self.rk4_wave(updates);
+        }
+        for (s, u) in updates.into_iter().enumerate() {
+            self.sweep(u, s == 3);
+        }
+    }
+
+    /// The four stages as one wavefront (`wave`): the same bits as four sweeps.
+    fn rk4_wave(&mut self, updates: [Update<T>; 4]) {
+        let n = self.hi0.c[0].len();
+        let base = SweepCtx {
+            nx: self.nx,
+            block_rows: self.block_rows,
+            families: &self.families,
+            input: StageInput { start: 0, n, hi: [&[]; 3], lo: [&[]; 3], v: [&[]; 3] },
+            body: Body { inv_mass: &self.inv_mass, free: &self.free, gravity: self.gravity },
+            update: updates[0],
+            colliders: &[],
+            prev: None,
+            simd: self.simd,
+            phases: Phases::ALL,
+        };
+        let raw = wave::Raw::of;
+        let [a, b] = &mut self.stage;
+        let w = wave::WaveCtx {
+            base,
+            ny: n / self.nx,
+            reach: self.reach,
+            updates,
+            colliders: &self.step_colliders,
+            hi0: raw(&mut self.hi0),
+            stage: [[raw(&mut a.lo), raw(&mut a.v)], [raw(&mut b.lo), raw(&mut b.v)]],
+            cur: self.cur,
+            state: [
+                raw(&mut self.pos.hi),
+                raw(&mut self.pos.lo),
+                raw(&mut self.vel.hi),
+                raw(&mut self.vel.lo),
+                raw(&mut self.sum_x),
+                raw(&mut self.sum_v),
+            ],
+        };
+        let rows: Vec<_> = self.bands.iter().map(|b| b.rows.clone()).collect();
+        wave::wave_step(&w, &mut self.wave, &rows, self.parallel);
+        self.hi0_fresh = true;
     }
 
     fn verlet_step(&mut self) {
@@ -462,6 +567,8 @@ impl<T: Real> CpuBackend<T> {
 
     /// Makes the state itself the current stage input.
     fn load_state_stage(&mut self) {
+        // The state was written outside a step: the high parts change.
+        self.hi0_fresh = false;
         let cur = &mut self.stage[self.cur];
         cur.lo.copy_from(&self.pos.lo);
         for d in 0..3 {
@@ -473,7 +580,10 @@ impl<T: Real> CpuBackend<T> {
     fn step(&mut self) {
         match self.scene.solver.integrator {
             Integrator::Rk4 => {
-                self.difference_high_parts();
+                if !self.hi0_fresh {
+                    self.difference_high_parts();
+                }
+                self.hi0_fresh = false;
                 self.rk4_step();
             }
             Integrator::SymplecticEuler => {
@@ -499,6 +609,7 @@ impl<T: Real> CpuBackend<T> {
     pub fn time_phase(&mut self, phase: Phase) {
         let update = Update::Rk4Finish { w: T::one(), sixth: self.dt / T::of(6.0) };
         let parallel = std::mem::replace(&mut self.parallel, false);
+        self.hi0_fresh = false;
         self.sweep_phases(update, true, Phases(Some(phase)));
         self.parallel = parallel;
     }
@@ -508,7 +619,7 @@ impl<T: Real> CpuBackend<T> {
     pub fn subnormals(&self) -> usize {
         let state = [&self.pos.hi, &self.pos.lo, &self.vel.hi, &self.vel.lo, &self.sum_x, &self.sum_v, &self.accel];
         let stages = self.stage.iter().flat_map(|s| [&s.lo, &s.v]);
-        let bands = self.bands.iter().flat_map(|b| b.scratch());
+        let bands = self.bands.iter().chain(self.wave.iter().flatten()).flat_map(|b| b.scratch());
         state
             .into_iter()
             .chain(stages)
