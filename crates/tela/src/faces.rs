@@ -68,10 +68,36 @@
 //!   its motion, is at least the triangle's longest edge (the sdf is
 //!   1-Lipschitz), and, for a capsule, one whose plane has both ends of the
 //!   axis on one side, farther than the radius ([`Shape::triangle_clear`]);
+//! - in step 2's first iteration it skips a triangle that an earlier step
+//!   showed to be clear of the surface by more than its vertices can have
+//!   moved relative to the collider since (a clearance certificate, below);
 //! - after the first iteration it tests only the triangles around a vertex
 //!   that moved in the iteration before (any other has the inputs with which
 //!   it had no correction), and step 3 visits only the vertices of triangles
 //!   with a correction.
+//!
+//! Clearance certificates, per collider: when step 2 finds a triangle's end
+//! triangle `T1` clear of the surface by `m` (its depth `-m` from 2.1, or the
+//! bound `sdf - D - longest edge` that let it skip 2.1), less a rounding
+//! margin of 1e-8 of the coordinates' size, the triangle keeps `m` as what is
+//! left. Each step then takes from it a bound on how far its vertices can
+//! have moved relative to the collider since the test before, in the 1-norm
+//! (at least the distance): per vertex, in world space, `|x0 - y| + |x - x0|`
+//! with `y` its position after the last step's point response (so the face
+//! corrections made after a test, and any change of the state between steps,
+//! count), plus the collider's translation since its last pose, `|E - E'| +
+//! |S - E'|` (`E'` the end pose of the step before); for a turned collider
+//! the vertex term is scaled by sqrt 3 (a rotation changes a 1-norm by at most
+//! that); while the collider turns, nothing is skipped. A collider seeing
+//! positions that earlier colliders of the step corrected adds those
+//! corrections at both ends. While what is left stays positive, every point of
+//! every position 2.2 or 2.3 would test is closer than `m` to `T1`, so outside
+//! (the sdf is 1-Lipschitz): no correction, as the test would find; an
+//! iteration after the first likewise skips a triangle certified this step
+//! whose vertices the corrections moved less than what it has left. A step
+//! in which the collider's pass did not see the triangle (its tile culled,
+//! the pass not run, another shape) voids its certificate. The CPU computes a
+//! vertex's step 1 only when a test needs it.
 //!
 //! The swept figure `max_face_depth_swept_m` (docs/physics.md §6) is the
 //! largest [`Shape::triangle_depth`] of each step's end triangles against
@@ -97,6 +123,11 @@ const TILE: usize = 4;
 /// Below this distance from a sphere's centre or a capsule's axis the normal
 /// is taken from the triangle (step 2.1).
 const CORE_M: f64 = 1e-12;
+/// Clearance certificates are kept for colliders while `slot x points` stays
+/// below this (their memory is about 50 bytes a point per collider).
+const MAX_CERTIFIED: usize = 1 << 23;
+/// Rounding margin of a certified clearance, relative to the coordinates' size.
+const CERT_MARGIN: f64 = 1e-8;
 
 /// How thick the collider is for the sampling of step 2.2, in m.
 pub fn face_thickness(shape: &Shape) -> f64 {
@@ -179,6 +210,38 @@ struct Correction {
     normal: DVec3,
 }
 
+/// One collider's clearance certificates (see the module doc).
+#[derive(Debug, Clone)]
+struct Certificates {
+    shape: Shape,
+    /// The end pose of the step it last ran in, and that step.
+    end: Pose,
+    step: u64,
+    /// Per triangle: the clearance left, and the step it holds at.
+    left: Vec<f64>,
+    left_step: Vec<u64>,
+}
+
+impl Certificates {
+    fn new(shape: Shape, triangles: usize) -> Self {
+        Self { shape, end: Pose::default(), step: 0, left: vec![0.0; triangles], left_step: vec![0; triangles] }
+    }
+}
+
+/// The 1-norm.
+fn l1(v: DVec3) -> f64 {
+    v.abs().element_sum()
+}
+
+/// What step 1 reads, for the vertices a test needs.
+#[derive(Clone, Copy)]
+struct Inputs<'a> {
+    start: &'a Pose,
+    end: &'a Pose,
+    x0: &'a [DVec3],
+    x: &'a [DVec3],
+}
+
 /// The face pass of one cloth, with its scratch (the hot loop allocates nothing).
 #[derive(Debug, Clone)]
 pub struct FacePass {
@@ -193,8 +256,16 @@ pub struct FacePass {
     moved: Vec<bool>,
     normal: Vec<DVec3>,
     /// Per tile, the world box of its vertices' positions this step (see
-    /// [`FacePass::begin_step`]); per vertex, the tiles that hold it.
+    /// [`FacePass::begin_step`]), built from the boxes of each vertex row's
+    /// stretch in each tile column; per vertex, the tiles that hold it.
     boxes: Vec<(DVec3, DVec3)>,
+    row_boxes: Vec<(DVec3, DVec3)>,
+    nx: usize,
+    tile_cols: usize,
+    /// Per tile, whether the last gather took it, and for which collider slot
+    /// (`usize::MAX`: none, or the metric's).
+    tile_hit: Vec<bool>,
+    gathered: usize,
     vertex_tiles: Vec<[u32; 4]>,
     /// The current collider's candidate triangles and their vertices.
     cand: Vec<u32>,
@@ -211,6 +282,26 @@ pub struct FacePass {
     tri_round: Vec<u32>,
     vert_round: Vec<u32>,
     round: u32,
+    /// Per collider slot, its certificates; per vertex, this step's world
+    /// motion bound, and its positions after the point response (valid at
+    /// `after_step`); the step count ([`FacePass::begin_step`] counts from 1);
+    /// whether a pass of this step has moved a vertex.
+    certs: Vec<Option<Certificates>>,
+    motion: Vec<f64>,
+    after: Vec<DVec3>,
+    after_step: u64,
+    corrected: bool,
+    /// Per vertex, how far (1-norm) this pass's corrections moved it so far;
+    /// the vertices moved, in the order they first moved.
+    nudge: Vec<f64>,
+    moved_list: Vec<u32>,
+    /// Triangle tests the certificates saved, in all; whether to keep them.
+    skipped: u64,
+    certify: bool,
+    step: u64,
+    /// Per vertex, the pass (one collider's, counted) whose `sdf` and `disp` it holds.
+    ready: Vec<u64>,
+    pass: u64,
 }
 
 impl FacePass {
@@ -246,10 +337,17 @@ impl FacePass {
         }
         let m = topo.triangles.len();
         let boxes = vec![(DVec3::ZERO, DVec3::ZERO); tiles.len()];
+        let tile_hit = vec![false; tiles.len()];
+        let tile_cols = cx.div_ceil(TILE);
         Self {
             topo,
             tiles,
             boxes,
+            row_boxes: vec![(DVec3::ZERO, DVec3::ZERO); ny * tile_cols],
+            tile_hit,
+            gathered: usize::MAX,
+            nx,
+            tile_cols,
             vertex_tiles,
             a: vec![DVec3::ZERO; n],
             p: vec![DVec3::ZERO; n],
@@ -269,6 +367,18 @@ impl FacePass {
             tri_round: vec![0; m],
             vert_round: vec![0; n],
             round: 0,
+            certs: Vec::new(),
+            motion: vec![0.0; n],
+            after: vec![DVec3::ZERO; n],
+            after_step: 0,
+            corrected: false,
+            nudge: vec![0.0; n],
+            moved_list: Vec::with_capacity(n),
+            skipped: 0,
+            certify: true,
+            step: 0,
+            ready: vec![0; n],
+            pass: 0,
         }
     }
 
@@ -281,24 +391,69 @@ impl FacePass {
     /// colliders share them ([`FacePass::apply_in_step`] grows them by the
     /// vertices it moves, so that they keep holding every position).
     pub fn begin_step(&mut self, x0: Option<&[DVec3]>, x: &[DVec3]) {
-        for (t, b) in self.tiles.iter().zip(&mut self.boxes) {
-            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            for &i in &t.vertices {
-                lo = lo.min(x[i as usize]);
-                hi = hi.max(x[i as usize]);
-                if let Some(p0) = x0 {
-                    lo = lo.min(p0[i as usize]);
-                    hi = hi.max(p0[i as usize]);
+        self.step += 1;
+        self.corrected = false;
+        match x0 {
+            Some(x0) if self.after_step + 1 == self.step => {
+                for (((m, y), &a), &b) in self.motion.iter_mut().zip(&mut self.after).zip(x0).zip(x) {
+                    *m = l1(a - *y) + l1(b - a);
+                    *y = b;
                 }
+                self.after_step = self.step;
             }
-            *b = (lo, hi);
+            Some(_) => {
+                self.after.copy_from_slice(x);
+                self.motion.fill(f64::INFINITY);
+                self.after_step = self.step;
+            }
+            None => self.after_step = 0,
+        }
+        let (nx, cols) = (self.nx, self.tile_cols);
+        if cols == 0 {
+            return;
+        }
+        let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let span = |points: &[DVec3], (lo, hi): (DVec3, DVec3)| {
+            points.iter().fold((lo, hi), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+        };
+        let rows = self.row_boxes.len() / cols;
+        for r in 0..rows {
+            for c in 0..cols {
+                let (i0, i1) = (r * nx + c * TILE, r * nx + ((c + 1) * TILE).min(nx - 1));
+                let mut b = span(&x[i0..=i1], empty);
+                if let Some(x0) = x0 {
+                    b = span(&x0[i0..=i1], b);
+                }
+                self.row_boxes[r * cols + c] = b;
+            }
+        }
+        // Min and max are exact: the same boxes as vertex by vertex.
+        for (k, b) in self.boxes.iter_mut().enumerate() {
+            let (tr, c) = (k / cols, k % cols);
+            let r1 = ((tr + 1) * TILE).min(rows - 1);
+            *b = self.row_boxes[tr * TILE * cols + c..=r1 * cols + c]
+                .iter()
+                .step_by(cols)
+                .fold(empty, |(lo, hi), &(l, h)| (lo.min(l), hi.max(h)));
         }
     }
 
     /// Collects the candidate triangles of the tiles whose box may touch the
     /// collider, and their vertices. A box larger than its tile's positions
     /// only adds candidates, which the exact tests then find out of reach.
-    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64) {
+    /// The same tiles for the same collider (`slot`) as the gather before
+    /// keep its lists and marks.
+    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64, slot: usize) {
+        let mut same = slot == self.gathered;
+        for (hit, &(lo, hi)) in self.tile_hit.iter_mut().zip(&self.boxes) {
+            let now = box_may_touch(shape, end, sweep, lo, hi);
+            same &= now == *hit;
+            *hit = now;
+        }
+        self.gathered = slot;
+        if same {
+            return;
+        }
         self.cand.clear();
         self.cand_vertices.clear();
         self.epoch = self.epoch.wrapping_add(1);
@@ -307,10 +462,7 @@ impl FacePass {
             self.tri_stamp.fill(0);
             self.epoch = 1;
         }
-        for (t, &(lo, hi)) in self.tiles.iter().zip(&self.boxes) {
-            if !box_may_touch(shape, end, sweep, lo, hi) {
-                continue;
-            }
+        for (t, _) in self.tiles.iter().zip(&self.tile_hit).filter(|(_, &hit)| hit) {
             self.cand.extend_from_slice(&t.triangles);
             for &k in &t.triangles {
                 self.tri_stamp[k as usize] = self.epoch;
@@ -352,15 +504,33 @@ impl FacePass {
         w: &[f64],
     ) -> usize {
         self.begin_step(Some(x0), x);
-        self.apply_in_step(f, start, end, dt, x0, x, v, w)
+        self.apply_in_step(0, f, start, end, dt, x0, x, v, w)
+    }
+
+    /// The certificates of collider `slot` for `shape` (new ones if it had
+    /// none or another shape), or none past [`MAX_CERTIFIED`].
+    fn take_certificates(&mut self, slot: usize, shape: &Shape) -> Option<Certificates> {
+        let n = self.p.len();
+        if (slot + 1).saturating_mul(n) > MAX_CERTIFIED {
+            return None;
+        }
+        if self.certs.len() <= slot {
+            self.certs.resize(slot + 1, None);
+        }
+        match self.certs[slot].take() {
+            Some(c) if c.shape == *shape => Some(c),
+            _ => Some(Certificates::new(*shape, self.corr.len())),
+        }
     }
 
     /// [`FacePass::apply`] with the tile boxes of the last
     /// [`FacePass::begin_step`] (of `x0` and `x`): for a step's colliders in
-    /// turn, each given `x` as the ones before left it.
+    /// turn, each given `x` as the ones before left it. `slot` names the
+    /// collider (its place in the scene) from step to step, for its certificates.
     #[allow(clippy::too_many_arguments)]
     pub fn apply_in_step(
         &mut self,
+        slot: usize,
         f: &ColliderFrame,
         start: &Pose,
         end: &Pose,
@@ -370,20 +540,46 @@ impl FacePass {
         v: &mut [DVec3],
         w: &[f64],
     ) -> usize {
-        let shape = f.shape;
-        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end));
+        let moved = self.find_in_step(slot, &f.shape, start, end, x0, x, w);
+        if moved > 0 {
+            self.respond(f, start, end, dt, x, v);
+        }
+        moved
+    }
+
+    /// Steps 1-4 of [`FacePass::apply_in_step`]: the vertices to move
+    /// ([`FacePass::moved_vertices`]), and how many.
+    #[allow(clippy::too_many_arguments)]
+    pub fn find_in_step(
+        &mut self,
+        slot: usize,
+        shape: &Shape,
+        start: &Pose,
+        end: &Pose,
+        x0: &[DVec3],
+        x: &[DVec3],
+        w: &[f64],
+    ) -> usize {
+        let shape = *shape;
+        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end), slot);
+        self.moved_list.clear();
         if self.cand.is_empty() {
             return 0;
         }
-        // Step 1.
-        for &i in &self.cand_vertices {
-            let i = i as usize;
-            self.a[i] = start.inverse_apply(x0[i]);
-            self.p[i] = end.inverse_apply(x[i]);
-            self.sdf[i] = shape.sdf(self.p[i]);
-            self.disp[i] = (self.p[i] - self.a[i]).length();
-            self.moved[i] = false;
-        }
+        let step = self.step;
+        // Certificates need this step's motion bounds (`begin_step` with `x0`).
+        let mut certs =
+            if self.certify && self.after_step == step { self.take_certificates(slot, &shape) } else { None };
+        self.pass += 1;
+        // The bound's collider terms for skipping (see the module doc), if it may.
+        let skip = certs.as_ref().and_then(|c| {
+            let still = c.step + 1 == step && start.rotation == end.rotation && end.rotation == c.end.rotation;
+            let scale = if end.is_unrotated() { 1.0 } else { 1.7321 };
+            let slide = l1(end.t() - c.end.t()) + l1(start.t() - c.end.t());
+            still.then_some((scale, slide))
+        });
+        let earlier = self.corrected;
+        let src = Inputs { start, end, x0, x };
         let mut moved = 0;
         self.moved_now.clear();
         for it in 0..FACE_ITERATIONS {
@@ -398,7 +594,40 @@ impl FacePass {
             let round = self.next_round();
             if it == 0 {
                 for k in 0..self.cand.len() {
-                    self.test(&shape, self.cand[k], true, w);
+                    let t = self.cand[k];
+                    let Some(c) = certs.as_mut() else {
+                        self.test(&shape, &src, t, true, w);
+                        continue;
+                    };
+                    let tu = t as usize;
+                    let tri = self.topo.triangles[tu];
+                    // What earlier colliders' corrections of this step moved its vertices.
+                    let before = |x: &[DVec3], y: &[DVec3]| {
+                        if earlier {
+                            tri.map(|i| l1(x[i as usize] - y[i as usize])).into_iter().fold(0.0, f64::max)
+                        } else {
+                            0.0
+                        }
+                    };
+                    if let Some((scale, slide)) = skip {
+                        if c.left_step[tu] + 1 == step {
+                            let [i, j, l] = tri.map(|i| self.motion[i as usize]);
+                            let left = c.left[tu] - (scale * i.max(j).max(l) + slide);
+                            if left - scale * before(src.x, &self.after) > 0.0 {
+                                c.left[tu] = left;
+                                c.left_step[tu] = step;
+                                self.skipped += 1;
+                                continue;
+                            }
+                        }
+                    }
+                    let clear = self.test(&shape, &src, t, true, w);
+                    let scale = skip.map_or(1.7321, |s| s.0);
+                    let clear = clear - scale * before(src.x, &self.after);
+                    if clear > 0.0 {
+                        c.left[tu] = clear;
+                        c.left_step[tu] = step;
+                    }
                 }
             } else {
                 for k in 0..self.moved_before.len() {
@@ -407,7 +636,26 @@ impl FacePass {
                         let t = self.topo.vertex_triangles[m as usize];
                         if self.tri_stamp[t as usize] == self.epoch && self.tri_round[t as usize] != round {
                             self.tri_round[t as usize] = round;
-                            self.test(&shape, t, false, w);
+                            // Certified this step and nudged less than its clearance: still out.
+                            if let Some(c) = certs.as_ref() {
+                                let tu = t as usize;
+                                if c.left_step[tu] == step {
+                                    let nudge = |i: u32| {
+                                        let i = i as usize;
+                                        if self.ready[i] == self.pass {
+                                            self.nudge[i]
+                                        } else {
+                                            0.0
+                                        }
+                                    };
+                                    let [a, b, d] = self.topo.triangles[tu].map(nudge);
+                                    if c.left[tu] - a.max(b).max(d) > 0.0 {
+                                        self.skipped += 1;
+                                        continue;
+                                    }
+                                }
+                            }
+                            self.test(&shape, &src, t, false, w);
                         }
                     }
                 }
@@ -440,11 +688,14 @@ impl FacePass {
                     }
                     if let Some((_, d, n)) = best {
                         self.p[i] += d;
+                        self.nudge[i] += d.abs().element_sum();
                         self.sdf[i] = shape.sdf(self.p[i]);
+                        self.ready[i] = self.pass;
                         self.normal[i] = n;
                         self.moved_now.push(i as u32);
                         if !self.moved[i] {
                             self.moved[i] = true;
+                            self.moved_list.push(i as u32);
                             moved += 1;
                         }
                     }
@@ -454,38 +705,77 @@ impl FacePass {
                 self.corr[t as usize].on = false;
             }
         }
-        // Step 5.
-        if moved > 0 {
-            for &i in &self.cand_vertices {
-                let i = i as usize;
-                if !self.moved[i] {
-                    continue;
-                }
-                x[i] = end.apply(self.p[i]);
-                let vc = (x[i] - start.apply(self.p[i])) / dt;
-                v[i] = contact_velocity(&f.contact, end.rotate(self.normal[i]), v[i], vc);
-                // The step's boxes hold every position the later colliders see.
-                for &k in self.vertex_tiles[i].iter().filter(|&&k| k != u32::MAX) {
-                    let b = &mut self.boxes[k as usize];
-                    *b = (b.0.min(x[i]), b.1.max(x[i]));
-                }
-            }
+        if let Some(mut c) = certs {
+            c.end = *end;
+            c.step = step;
+            self.certs[slot] = Some(c);
         }
         moved
     }
 
+    /// Step 5 for the vertices [`FacePass::find_in_step`] moved (`v` need
+    /// hold only theirs); each vertex on its own, so in any order.
+    pub fn respond(&mut self, f: &ColliderFrame, start: &Pose, end: &Pose, dt: f64, x: &mut [DVec3], v: &mut [DVec3]) {
+        if !self.moved_list.is_empty() {
+            self.corrected = true;
+        }
+        for &i in &self.moved_list {
+            let i = i as usize;
+            x[i] = end.apply(self.p[i]);
+            let vc = (x[i] - start.apply(self.p[i])) / dt;
+            v[i] = contact_velocity(&f.contact, end.rotate(self.normal[i]), v[i], vc);
+            // The step's boxes hold every position the later colliders see.
+            for &k in self.vertex_tiles[i].iter().filter(|&&k| k != u32::MAX) {
+                let b = &mut self.boxes[k as usize];
+                *b = (b.0.min(x[i]), b.1.max(x[i]));
+            }
+        }
+    }
+
+    /// Whether to keep clearance certificates (default: yes); without, every
+    /// candidate is tested, with the same result.
+    pub fn set_certificates(&mut self, on: bool) {
+        self.certify = on;
+        self.certs.clear();
+    }
+
+    /// How many triangle tests the clearance certificates saved so far.
+    pub fn skipped(&self) -> u64 {
+        self.skipped
+    }
+
+    /// The vertices the last [`FacePass::find_in_step`] moved.
+    pub fn moved_vertices(&self) -> &[u32] {
+        &self.moved_list
+    }
+
     /// Step 2 for triangle `t`: its record, and `hits` if it has a correction.
-    fn test(&mut self, shape: &Shape, t: u32, first: bool, w: &[f64]) {
-        let c = correction(shape, self.topo.triangles[t as usize], first, &self.a, &self.p, &self.sdf, &self.disp, w);
+    /// Returns the clearance it certifies (0 if none).
+    fn test(&mut self, shape: &Shape, src: &Inputs, t: u32, first: bool, w: &[f64]) -> f64 {
+        let tri = self.topo.triangles[t as usize];
+        for i in tri {
+            let i = i as usize;
+            if self.ready[i] != self.pass {
+                self.ready[i] = self.pass;
+                self.a[i] = src.start.inverse_apply(src.x0[i]);
+                self.p[i] = src.end.inverse_apply(src.x[i]);
+                self.sdf[i] = shape.sdf(self.p[i]);
+                self.disp[i] = (self.p[i] - self.a[i]).length();
+                self.moved[i] = false;
+                self.nudge[i] = 0.0;
+            }
+        }
+        let (c, clear) = correction(shape, tri, first, &self.a, &self.p, &self.sdf, &self.disp, w);
         if c.on {
             self.corr[t as usize] = c;
             self.hits.push(t);
         }
+        clear
     }
 
     /// Whether vertex `i` moved in the last [`FacePass::apply`] (valid for its candidates).
     pub fn moved(&self, i: usize) -> bool {
-        self.moved[i] && self.stamp[i] == self.epoch
+        self.moved[i] && self.stamp[i] == self.epoch && self.ready[i] == self.pass
     }
 
     /// The vertices the last [`FacePass::apply`] looked at (some of which moved).
@@ -501,7 +791,7 @@ impl FacePass {
 
     /// [`FacePass::max_depth`] with the tile boxes of the step (which hold `x`).
     pub fn max_depth_in_step(&mut self, shape: &Shape, pose: &Pose, x: &[DVec3]) -> f64 {
-        self.gather_candidates(shape, pose, 0.0);
+        self.gather_candidates(shape, pose, 0.0, usize::MAX);
         for &i in &self.cand_vertices {
             let i = i as usize;
             self.p[i] = pose.inverse_apply(x[i]);
@@ -511,7 +801,7 @@ impl FacePass {
         for &t in &self.cand {
             let [i, j, k] = self.topo.triangles[t as usize].map(|i| i as usize);
             let (a, b, c) = (self.p[i], self.p[j], self.p[k]);
-            if out_of_reach(self.sdf[i].max(self.sdf[j]).max(self.sdf[k]), &[a, b, c], None)
+            if out_of_reach(self.sdf[i].max(self.sdf[j]).max(self.sdf[k]), &[a, b, c], None).is_some()
                 || shape.triangle_clear(a, b, c)
             {
                 continue;
@@ -525,19 +815,21 @@ impl FacePass {
 /// Whether a triangle with a vertex whose signed distance (less its motion)
 /// is `lo` cannot reach the surface: every point of it is within its longest
 /// edge of that vertex, and the sdf is 1-Lipschitz (so the largest of its
-/// vertices' `lo` is the one to give).
-fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> bool {
+/// vertices' `lo` is the one to give). If so, that edge's length (of the
+/// end or the start triangle, the longer).
+fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> Option<f64> {
     if lo <= 0.0 {
-        return false;
+        return None;
     }
     let edges = |t: &[DVec3; 3]| {
         (t[1] - t[0]).length_squared().max((t[2] - t[1]).length_squared()).max((t[0] - t[2]).length_squared())
     };
     let e2 = start.map_or(edges(end), |s| edges(end).max(edges(s)));
-    lo * lo >= e2
+    (lo * lo >= e2).then(|| e2.sqrt())
 }
 
-/// Step 2 for one triangle.
+/// Step 2 for one triangle, and the clearance of `T1` it certifies (0 if none:
+/// see the module doc).
 #[allow(clippy::too_many_arguments)]
 fn correction(
     shape: &Shape,
@@ -548,8 +840,8 @@ fn correction(
     sdf: &[f64],
     disp: &[f64],
     w: &[f64],
-) -> Correction {
-    let none = Correction::default();
+) -> (Correction, f64) {
+    let none = (Correction::default(), 0.0);
     let [i, j, k] = tri.map(|i| i as usize);
     let wt = [w[i], w[j], w[k]];
     if wt == [0.0; 3] {
@@ -563,8 +855,9 @@ fn correction(
     } else {
         (sdf[i].max(sdf[j]).max(sdf[k]), 0.0)
     };
-    if out_of_reach(lo, &t1, first.then_some(&t0)) {
-        return none;
+    let margin = || CERT_MARGIN * (1.0 + t1.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max));
+    if let Some(reach) = out_of_reach(lo, &t1, first.then_some(&t0)) {
+        return (Correction::default(), (lo - reach - margin()).max(0.0));
     }
     let motion = (t1[0] - t0[0] + t1[1] - t0[1] + t1[2] - t0[2]) / 3.0;
     let n_samples = if first { face_samples(shape, max_disp) } else { 1 };
@@ -594,7 +887,7 @@ fn correction(
             let y1 = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
             let ze = ye + n * de;
             let d = n.dot(ze - y1) + SKIN_M;
-            return push(d, b, wt, n);
+            return (push(d, b, wt, n), 0.0);
         }
         return none;
     }
@@ -604,10 +897,10 @@ fn correction(
     }
     let (d, b) = deepest(&t1);
     if d <= 0.0 {
-        return none;
+        return (Correction::default(), (-d - margin()).max(0.0));
     }
     let y = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
-    push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion))
+    (push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion)), 0.0)
 }
 
 /// Step 2.4: PBD point-triangle weights.
@@ -752,6 +1045,66 @@ mod tests {
         let mid = (x[0] + x[3]) / 2.0;
         assert!(mid.z >= 0.03 + 0.01 - 1e-9, "the face lies ahead of the rod: {mid}");
         assert!(v.iter().all(|v| v.z > 0.0), "and moves with it: {v:?}");
+    }
+
+    #[test]
+    fn certificates_change_no_bit() {
+        // A 16 x 16 cloth falls 1 mm a step onto a sphere sliding along x, a
+        // box turned 30 degrees and a capsule that turns, through 260 steps:
+        // one pass kept from step to step (certificates) against a new pass
+        // every step (none), the same bits at every step.
+        let mut s = Scene::load("paper-static").unwrap();
+        (s.cloth.nx, s.cloth.ny) = (16, 16);
+        s.cloth.origin_m = [-0.5, 0.82, -0.5];
+        let f = Fabric::from_scene(&s);
+        let turned = |deg: f64| Pose::new(DVec3::ZERO, glam::DQuat::from_rotation_y(deg.to_radians()));
+        let at = |p: Pose, t: DVec3| Pose { translation: t.to_array(), ..p };
+        let colliders = |step: u32| {
+            let (t0, t1) = (step as f64, step as f64 + 1.0);
+            let sphere = frame(
+                Shape::Sphere { radius: 0.3 },
+                ShapeKind::Sphere,
+                DVec3::new(2e-4 * t0, 0.5, 0.0),
+                DVec3::new(2e-4 * t1, 0.5, 0.0),
+            );
+            let mut boxed = frame(
+                Shape::Box { half: DVec3::new(0.15, 0.1, 0.1), rounding: 0.01 },
+                ShapeKind::Box,
+                DVec3::ZERO,
+                DVec3::ZERO,
+            );
+            let b = DVec3::new(0.3, 0.62, 0.3);
+            (boxed.start, boxed.end) = (at(turned(30.0), b), at(turned(30.0), b));
+            let rod = Shape::Capsule { a: DVec3::new(-0.2, 0.0, 0.0), b: DVec3::new(0.2, 0.0, 0.0), radius: 0.03 };
+            let mut capsule = frame(rod, ShapeKind::Capsule, DVec3::ZERO, DVec3::ZERO);
+            let c = DVec3::new(-0.25, 0.7, -0.25);
+            (capsule.start, capsule.end) = (at(turned(0.1 * t0), c), at(turned(0.1 * t1), c));
+            [sphere, boxed, capsule]
+        };
+        let w: Vec<f64> = f.inv_mass.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect();
+        let mut kept = FacePass::new(&f);
+        let mut x: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
+        let mut v = vec![DVec3::ZERO; x.len()];
+        let mut moved = 0;
+        for step in 0..260 {
+            let x0 = x.clone();
+            for (p, &wi) in x.iter_mut().zip(&w) {
+                p.y -= 1e-3 * wi;
+            }
+            let (mut xb, mut vb) = (x.clone(), v.clone());
+            let mut fresh = FacePass::new(&f);
+            fresh.set_certificates(false);
+            kept.begin_step(Some(&x0), &x);
+            fresh.begin_step(Some(&x0), &xb);
+            for (k, c) in colliders(step).iter().enumerate() {
+                moved += kept.apply_in_step(k, c, &c.start, &c.end, 1e-3, &x0, &mut x, &mut v, &w);
+                fresh.apply_in_step(k, c, &c.start, &c.end, 1e-3, &x0, &mut xb, &mut vb, &w);
+            }
+            assert_eq!(fresh.skipped(), 0);
+            assert!(x == xb && v == vb, "step {step}: the certificates changed the result");
+        }
+        assert!(moved > 1000, "the cloth reached the colliders: {moved} corrections");
+        assert!(kept.skipped() > 10_000, "the certificates skipped {} tests", kept.skipped());
     }
 
     fn pass_depth(f: &Fabric, fr: &ColliderFrame, x: &[DVec3]) -> f64 {

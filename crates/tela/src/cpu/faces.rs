@@ -13,7 +13,7 @@ use crate::real::Real;
 
 /// What the face pass keeps between steps: set up once, on the first frame with a collider.
 pub struct FaceState {
-    pass: FacePass,
+    pub pass: FacePass,
     /// Positions at the step's start, after it, and velocities after it, in f64.
     x0: Vec<DVec3>,
     x: Vec<DVec3>,
@@ -88,25 +88,22 @@ impl FaceState {
         }
         read(pos, &mut self.x);
         self.pass.begin_step(faces.then_some(&self.x0[..]), &self.x);
-        if faces {
-            read(vel, &mut self.v);
-        }
         let mut changed = false;
-        for c in colliders.iter().filter(|c| c.frame.contact.faces) {
-            let moved =
-                self.pass.apply_in_step(&c.frame, &c.start, &c.end, c.dt, &self.x0, &mut self.x, &mut self.v, &self.w);
+        for (slot, c) in colliders.iter().enumerate().filter(|(_, c)| c.frame.contact.faces) {
+            let moved = self.pass.find_in_step(slot, &c.frame.shape, &c.start, &c.end, &self.x0, &self.x, &self.w);
             if moved == 0 {
                 continue;
             }
             changed = true;
-            for &i in self.pass.candidates() {
+            // Velocities only where step 5 needs them, as the state holds them.
+            for &i in self.pass.moved_vertices() {
+                self.v[i as usize] = read_one(vel, i as usize);
+            }
+            self.pass.respond(&c.frame, &c.start, &c.end, c.dt, &mut self.x, &mut self.v);
+            for &i in self.pass.moved_vertices() {
                 let i = i as usize;
-                if self.pass.moved(i) {
-                    write(pos, i, self.x[i]);
-                    write(vel, i, self.v[i]);
-                    // As the state now holds it, for the next collider (as a fresh read).
-                    self.v[i] = read_one(vel, i);
-                }
+                write(pos, i, self.x[i]);
+                write(vel, i, self.v[i]);
             }
         }
         if !self.track {

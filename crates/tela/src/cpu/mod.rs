@@ -91,6 +91,11 @@ pub struct CpuOptions {
     /// true, or the `TELA_WAVEFRONT` environment variable: `0` off); the same
     /// bits either way.
     pub wavefront: bool,
+    /// Let the face pass skip the tests its clearance certificates show
+    /// cannot find a correction (default: true, or the
+    /// `TELA_FACE_CERTIFICATES` environment variable: `0` off); the same
+    /// bits either way (`crate::faces`).
+    pub face_certificates: bool,
 }
 
 impl Default for CpuOptions {
@@ -112,7 +117,16 @@ impl Default for CpuOptions {
         let swept_faces = swept.as_deref() != Some("0");
         let swept_faces_f32 = swept.as_deref() == Some("1");
         let wavefront = std::env::var("TELA_WAVEFRONT").ok().as_deref() != Some("0");
-        Self { parallel_points: env.unwrap_or(PARALLEL_POINTS), threads, simd, swept_faces, swept_faces_f32, wavefront }
+        let face_certificates = std::env::var("TELA_FACE_CERTIFICATES").ok().as_deref() != Some("0");
+        Self {
+            parallel_points: env.unwrap_or(PARALLEL_POINTS),
+            threads,
+            simd,
+            swept_faces,
+            swept_faces_f32,
+            wavefront,
+            face_certificates,
+        }
     }
 }
 
@@ -172,6 +186,7 @@ pub struct CpuBackend<T: Real> {
     /// Whether `faces.swept` holds the last frame's figures (not after a reset or write).
     swept_valid: bool,
     swept_faces: bool,
+    face_certificates: bool,
 }
 
 /// Builds the CPU backend for `precision` with the default options.
@@ -436,6 +451,7 @@ impl<T: Real> CpuBackend<T> {
             faces: None,
             swept_valid: false,
             swept_faces: options.swept_faces && (T::NAME == "f64" || options.swept_faces_f32),
+            face_certificates: options.face_certificates,
             fabric,
             scene: scene.clone(),
         };
@@ -672,7 +688,9 @@ impl<T: Real> Backend for CpuBackend<T> {
         let pool = self.pool.clone();
         let need = self.swept_faces || colliders.iter().any(|c| c.contact.faces);
         if need && !colliders.is_empty() && self.faces.is_none() {
-            self.faces = Some(Box::new(faces::FaceState::new(&self.fabric, self.swept_faces)));
+            let mut state = faces::FaceState::new(&self.fabric, self.swept_faces);
+            state.pass.set_certificates(self.face_certificates);
+            self.faces = Some(Box::new(state));
         }
         if let Some(f) = &mut self.faces {
             f.swept.clear();
