@@ -67,7 +67,8 @@
 //! - in step 2 it skips a triangle with a vertex whose signed distance, less
 //!   its motion, is at least the triangle's longest edge (the sdf is
 //!   1-Lipschitz), and, for a capsule, one whose plane has both ends of the
-//!   axis on one side, farther than the radius ([`Shape::triangle_clear`]);
+//!   axis on one side, farther than the radius, or for a sphere whose plane
+//!   is farther than the radius from its centre ([`Shape::triangle_clearance`]);
 //! - in step 2's first iteration it skips a triangle that an earlier step
 //!   showed to be clear of the surface by more than its vertices can have
 //!   moved relative to the collider since (a clearance certificate, below);
@@ -802,7 +803,7 @@ impl FacePass {
             let [i, j, k] = self.topo.triangles[t as usize].map(|i| i as usize);
             let (a, b, c) = (self.p[i], self.p[j], self.p[k]);
             if out_of_reach(self.sdf[i].max(self.sdf[j]).max(self.sdf[k]), &[a, b, c], None).is_some()
-                || shape.triangle_clear(a, b, c)
+                || shape.triangle_clearance(a, b, c) > 0.0
             {
                 continue;
             }
@@ -892,8 +893,9 @@ fn correction(
         return none;
     }
     // Step 2.3; the cheaper test first (it rules out only a triangle whose depth is <= 0).
-    if shape.triangle_clear(t1[0], t1[1], t1[2]) {
-        return none;
+    let clear = shape.triangle_clearance(t1[0], t1[1], t1[2]);
+    if clear > 0.0 {
+        return (Correction::default(), (clear - margin()).max(0.0));
     }
     let (d, b) = deepest(&t1);
     if d <= 0.0 {

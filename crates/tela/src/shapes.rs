@@ -188,34 +188,44 @@ impl Shape {
         }
     }
 
-    /// Whether the triangle `abc` certainly stays outside, by a test much
-    /// cheaper than [`Shape::triangle_deepest`]: true only where that depth is
-    /// <= 0. For a capsule: both ends of the axis lie on one side of the
-    /// triangle's plane, farther than the radius (then no point within the
-    /// radius of the axis reaches the plane). The margin (1e-9 of the
-    /// coordinates' size) is far above both tests' rounding, which a corner
+    /// How far the triangle `abc` certainly stays outside, by a test much
+    /// cheaper than [`Shape::triangle_deepest`]: a lower bound on the distance
+    /// from the triangle to the surface, positive only where that depth is
+    /// <= 0 (0: no claim). The triangle's plane separates it from the core:
+    /// for a sphere the centre lies farther than the radius from the plane
+    /// (the case of a face resting on it); for a capsule both ends of the
+    /// axis lie on one side, farther than the radius. The bound is the
+    /// plane's distance from the core less the radius and a margin (1e-9 of
+    /// the coordinates' size) far above the tests' rounding, which a corner
     /// angle of at least 1e-3 rad at `a` keeps small. A thinner corner, a
-    /// non-finite triangle, and the other shapes (a sphere's exact test costs
-    /// about as much; a plane's less; a box would need another test): false.
+    /// non-finite triangle, and the other shapes (a plane's exact test costs
+    /// less; a box would need another test): 0.
     #[inline]
-    pub fn triangle_clear(&self, a: DVec3, b: DVec3, c: DVec3) -> bool {
-        let Shape::Capsule { a: s0, b: s1, radius } = *self else {
-            return false;
+    pub fn triangle_clearance(&self, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+        let (s0, s1, radius) = match *self {
+            Shape::Capsule { a: s0, b: s1, radius } => (s0, s1, radius),
+            Shape::Sphere { radius } => (DVec3::ZERO, DVec3::ZERO, radius),
+            _ => return 0.0,
         };
         let (e1, e2) = (b - a, c - a);
         let n = e1.cross(e2);
         let nn = n.length_squared();
         if !(nn.is_finite() && nn > 1e-6 * e1.length_squared() * e2.length_squared()) {
-            return false;
+            return 0.0;
         }
         let (h0, h1) = (n.dot(s0 - a), n.dot(s1 - a));
         if !((h0 > 0.0 && h1 > 0.0) || (h0 < 0.0 && h1 < 0.0)) || !(h0.is_finite() && h1.is_finite()) {
-            return false;
+            return 0.0;
         }
         let size = |v: DVec3| v.abs().element_sum();
         let margin = 1e-9 * (size(s0 - a).max(size(s1 - a)) + size(e1) + size(e2));
         let reach2 = (radius + margin) * (radius + margin) * nn;
-        h0 * h0 > reach2 && h1 * h1 > reach2
+        let h2 = (h0 * h0).min(h1 * h1);
+        if h2 > reach2 {
+            (h2 / nn).sqrt() - radius - margin
+        } else {
+            0.0
+        }
     }
 
     /// Distance from `p` to the shape's core (the centre of a sphere, the
@@ -658,9 +668,10 @@ mod tests {
         let pts = probes();
         let mut clear = 0;
         let mut check = |s: &Shape, a: DVec3, b: DVec3, c: DVec3| {
-            let is_clear = s.triangle_clear(a, b, c);
+            let clearance = s.triangle_clearance(a, b, c);
+            let is_clear = clearance > 0.0;
             let depth = s.triangle_depth(a, b, c);
-            assert!(!is_clear || depth <= 0.0, "{s:?}: clear, yet {depth} deep: {a} {b} {c}");
+            assert!(!is_clear || clearance <= -depth, "{s:?}: clear by {clearance}, yet {depth} deep: {a} {b} {c}");
             clear += usize::from(is_clear);
             (is_clear, depth)
         };
@@ -689,7 +700,20 @@ mod tests {
             assert_eq!(is_clear, off > 0.0, "{off}: depth {depth}");
             grazing += usize::from(is_clear && depth > -1e-7);
         }
+        // A sphere, with triangles in tangent planes at the radius plus or
+        // minus a little, around the point of contact.
+        let ball = Shape::Sphere { radius: 0.3 };
+        for k in 0..200 {
+            let d = DVec3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), 0.4).normalize();
+            let (u, w) = (d.any_orthonormal_vector(), d.cross(d.any_orthonormal_vector()));
+            let off = [1e-3, 1e-6, 1e-8, -1e-8, -1e-6][k % 5];
+            let l = [0.03, 0.2][k % 2];
+            let base = d * (0.3 + off) - u * (0.3 * l) - w * (0.3 * l);
+            let (is_clear, depth) = check(&ball, base, base + u * l, base + w * l);
+            assert_eq!(is_clear, off > 0.0, "{off}: depth {depth}");
+            grazing += usize::from(is_clear && depth > -1e-7);
+        }
         // The test has to claim something, also right at the surface, to be tested.
-        assert!(clear > 500 && grazing >= 40, "{clear} clear, {grazing} within 0.1 um");
+        assert!(clear > 500 && grazing >= 80, "{clear} clear, {grazing} within 0.1 um");
     }
 }
