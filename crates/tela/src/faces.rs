@@ -88,8 +88,8 @@
 //! corrections made after a test, and any change of the state between steps,
 //! count), plus the collider's translation since its last pose, `|E - E'| +
 //! |S - E'|` (`E'` the end pose of the step before); for a turned collider
-//! the vertex term is scaled by sqrt 3 (a rotation changes a 1-norm by at most
-//! that); while the collider turns, nothing is skipped. A collider seeing
+//! the sum is scaled by sqrt 3 (a rotation changes a 1-norm by at most that);
+//! while the collider turns, nothing is skipped. A collider seeing
 //! positions that earlier colliders of the step corrected adds those
 //! corrections at both ends. While what is left stays positive, every point of
 //! every position 2.2 or 2.3 would test is closer than `m` to `T1`, so outside
@@ -129,6 +129,8 @@ const CORE_M: f64 = 1e-12;
 const MAX_CERTIFIED: usize = 1 << 23;
 /// Rounding margin of a certified clearance, relative to the coordinates' size.
 const CERT_MARGIN: f64 = 1e-8;
+/// At least sqrt 3: how much a rotation can stretch a 1-norm.
+const TURNED_L1: f64 = 1.7321;
 
 /// How thick the collider is for the sampling of step 2.2, in m.
 pub fn face_thickness(shape: &Shape) -> f64 {
@@ -575,7 +577,7 @@ impl FacePass {
         // The bound's collider terms for skipping (see the module doc), if it may.
         let skip = certs.as_ref().and_then(|c| {
             let still = c.step + 1 == step && start.rotation == end.rotation && end.rotation == c.end.rotation;
-            let scale = if end.is_unrotated() { 1.0 } else { 1.7321 };
+            let scale = if end.is_unrotated() { 1.0 } else { TURNED_L1 };
             let slide = l1(end.t() - c.end.t()) + l1(start.t() - c.end.t());
             still.then_some((scale, slide))
         });
@@ -613,7 +615,7 @@ impl FacePass {
                     if let Some((scale, slide)) = skip {
                         if c.left_step[tu] + 1 == step {
                             let [i, j, l] = tri.map(|i| self.motion[i as usize]);
-                            let left = c.left[tu] - (scale * i.max(j).max(l) + slide);
+                            let left = c.left[tu] - scale * (i.max(j).max(l) + slide);
                             if left - scale * before(src.x, &self.after) > 0.0 {
                                 c.left[tu] = left;
                                 c.left_step[tu] = step;
@@ -623,7 +625,7 @@ impl FacePass {
                         }
                     }
                     let clear = self.test(&shape, &src, t, true, w);
-                    let scale = skip.map_or(1.7321, |s| s.0);
+                    let scale = skip.map_or(TURNED_L1, |s| s.0);
                     let clear = clear - scale * before(src.x, &self.after);
                     if clear > 0.0 {
                         c.left[tu] = clear;
@@ -1051,8 +1053,9 @@ mod tests {
 
     #[test]
     fn certificates_change_no_bit() {
-        // A 16 x 16 cloth falls 1 mm a step onto a sphere sliding along x, a
-        // box turned 30 degrees and a capsule that turns, through 260 steps:
+        // A 16 x 16 cloth falls 1 mm a step onto a sphere rising and sliding, a
+        // box turned 30 degrees sliding along z and a capsule that turns,
+        // through 260 steps:
         // one pass kept from step to step (certificates) against a new pass
         // every step (none), the same bits at every step.
         let mut s = Scene::load("paper-static").unwrap();
@@ -1066,8 +1069,8 @@ mod tests {
             let sphere = frame(
                 Shape::Sphere { radius: 0.3 },
                 ShapeKind::Sphere,
-                DVec3::new(2e-4 * t0, 0.5, 0.0),
-                DVec3::new(2e-4 * t1, 0.5, 0.0),
+                DVec3::new(2e-4 * t0, 0.5 + 5e-4 * t0, 0.0),
+                DVec3::new(2e-4 * t1, 0.5 + 5e-4 * t1, 0.0),
             );
             let mut boxed = frame(
                 Shape::Box { half: DVec3::new(0.15, 0.1, 0.1), rounding: 0.01 },
@@ -1075,8 +1078,8 @@ mod tests {
                 DVec3::ZERO,
                 DVec3::ZERO,
             );
-            let b = DVec3::new(0.3, 0.62, 0.3);
-            (boxed.start, boxed.end) = (at(turned(30.0), b), at(turned(30.0), b));
+            let b = |t: f64| DVec3::new(0.3, 0.62, 0.3 - 1e-4 * t);
+            (boxed.start, boxed.end) = (at(turned(30.0), b(t0)), at(turned(30.0), b(t1)));
             let rod = Shape::Capsule { a: DVec3::new(-0.2, 0.0, 0.0), b: DVec3::new(0.2, 0.0, 0.0), radius: 0.03 };
             let mut capsule = frame(rod, ShapeKind::Capsule, DVec3::ZERO, DVec3::ZERO);
             let c = DVec3::new(-0.25, 0.7, -0.25);
