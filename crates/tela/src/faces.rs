@@ -397,6 +397,8 @@ impl FacePass {
         self.step += 1;
         self.corrected = false;
         match x0 {
+            // Without certificates nothing reads the motion bounds.
+            Some(_) if !self.certify => self.after_step = 0,
             Some(x0) if self.after_step + 1 == self.step => {
                 for (((m, y), &a), &b) in self.motion.iter_mut().zip(&mut self.after).zip(x0).zip(x) {
                     *m = l1(a - *y) + l1(b - a);
@@ -493,7 +495,7 @@ impl FacePass {
     /// Steps 1-5 for one collider with `faces = true`: `x0` the positions at
     /// the step's start, `x` and `v` after the point response (updated in
     /// place), `w` the inverse-mass weights (1 free, 0 pinned). Returns the
-    /// vertices moved (their indices are those with `moved(i)`).
+    /// vertices moved (they are [`FacePass::moved_vertices`]).
     #[allow(clippy::too_many_arguments)]
     pub fn apply(
         &mut self,
@@ -774,16 +776,6 @@ impl FacePass {
             self.hits.push(t);
         }
         clear
-    }
-
-    /// Whether vertex `i` moved in the last [`FacePass::apply`] (valid for its candidates).
-    pub fn moved(&self, i: usize) -> bool {
-        self.moved[i] && self.stamp[i] == self.epoch && self.ready[i] == self.pass
-    }
-
-    /// The vertices the last [`FacePass::apply`] looked at (some of which moved).
-    pub fn candidates(&self) -> &[u32] {
-        &self.cand_vertices
     }
 
     /// The deepest any triangle of `x` reaches inside `shape` at `pose`, in m (0 if none).

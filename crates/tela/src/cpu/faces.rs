@@ -13,7 +13,7 @@ use crate::real::Real;
 
 /// What the face pass keeps between steps: set up once, on the first frame with a collider.
 pub struct FaceState {
-    pub pass: FacePass,
+    pass: FacePass,
     /// Positions at the step's start, after it, and velocities after it, in f64.
     x0: Vec<DVec3>,
     x: Vec<DVec3>,
@@ -53,10 +53,13 @@ fn write<T: Real>(c: &mut Compensated<T>, i: usize, x: DVec3) {
 }
 
 impl FaceState {
-    pub fn new(fabric: &Fabric, track: bool) -> Self {
+    /// `track`: compute `swept`; `certificates`: let the pass keep them (`crate::faces`).
+    pub fn new(fabric: &Fabric, track: bool, certificates: bool) -> Self {
         let n = fabric.points();
+        let mut pass = FacePass::new(fabric);
+        pass.set_certificates(certificates);
         Self {
-            pass: FacePass::new(fabric),
+            pass,
             x0: vec![DVec3::ZERO; n],
             x: vec![DVec3::ZERO; n],
             v: vec![DVec3::ZERO; n],
