@@ -135,8 +135,8 @@ impl<T: Real> Band<T> {
                 let row = out0 + (r - rows.start) * nx;
                 let live = if fam.rows.contains(&r) { fam.cols.clone() } else { 0..0 };
                 for c in force.c.iter_mut() {
-                    c[row..row + live.start].fill(T::zero());
-                    c[row + live.end..row + nx].fill(T::zero());
+                    zero_few(&mut c[row..row + live.start]);
+                    zero_few(&mut c[row + live.end..row + nx]);
                 }
             }
         }
@@ -180,6 +180,18 @@ impl<T: Real> Band<T> {
                 acc[q] = acc[q] * im[q] + g * fr[q];
             }
         }
+    }
+}
+
+/// Zeroes `c`: a row end's one or two slots by stores, not a call to
+/// `memset` (a block of 32 x 32 points has hundreds of them per stage).
+#[inline(always)]
+fn zero_few<T: Real>(c: &mut [T]) {
+    match c {
+        [] => {}
+        [a] => *a = T::zero(),
+        [a, b] => (*a, *b) = (T::zero(), T::zero()),
+        _ => c.fill(T::zero()),
     }
 }
 
