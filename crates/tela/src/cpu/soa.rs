@@ -19,11 +19,11 @@ const PAGE_LINES: usize = 64;
 /// so successive arrays go through every line of the page.
 const STAGGER_LINES: usize = 7;
 
-/// A `Vec` whose data starts at a page offset of its own (see the module doc).
+/// A `Vec` whose data starts at a page offset of its own (see the module
+/// doc): the values are `buf[start..]`.
 pub struct Lane<T> {
     buf: Vec<T>,
     start: usize,
-    len: usize,
 }
 
 impl<T: Real> Lane<T> {
@@ -33,10 +33,9 @@ impl<T: Real> Lane<T> {
             // Per thread, so that what one thread allocates is staggered whatever others do.
             static NEXT: Cell<usize> = const { Cell::new(0) };
         }
-        let len = it.len();
         let size = std::mem::size_of::<T>();
         let page = PAGE_LINES * 64 / size;
-        let mut buf = Vec::with_capacity(len + page);
+        let mut buf = Vec::with_capacity(it.len() + page);
         buf.resize(page, T::zero());
         let line = NEXT.with(|k| k.replace(k.get() + STAGGER_LINES)) % PAGE_LINES;
         let at = buf.as_ptr() as usize;
@@ -46,7 +45,7 @@ impl<T: Real> Lane<T> {
         let start = want / size;
         buf.truncate(start);
         buf.extend(it);
-        Self { buf, start, len }
+        Self { buf, start }
     }
     pub fn zeros(n: usize) -> Self {
         Self::from_iter_staggered(std::iter::repeat_n(T::zero(), n))
@@ -64,14 +63,14 @@ impl<T> Deref for Lane<T> {
     type Target = [T];
     #[inline(always)]
     fn deref(&self) -> &[T] {
-        &self.buf[self.start..self.start + self.len]
+        &self.buf[self.start..]
     }
 }
 
 impl<T> DerefMut for Lane<T> {
     #[inline(always)]
     fn deref_mut(&mut self) -> &mut [T] {
-        &mut self.buf[self.start..self.start + self.len]
+        &mut self.buf[self.start..]
     }
 }
 
@@ -105,7 +104,7 @@ impl<T: Real> Default for Lane<T> {
 
 impl<T: std::fmt::Debug> std::fmt::Debug for Lane<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_list().entries(self.buf[self.start..self.start + self.len].iter()).finish()
+        f.debug_list().entries(self.iter()).finish()
     }
 }
 
