@@ -158,28 +158,54 @@ impl<T: Real> Band<T> {
         }
     }
 
-    /// Step 2 for the block of `len` points starting at point `p0` into `accel`.
+    /// Step 2 for the block of `len` points starting at point `p0` into `accel`:
+    /// per point `((0 + f_0) + f_1) + ...` over families in order, with
+    /// `f = own - other`, up to four families a pass so the sum stays in a
+    /// register (the same additions in the same order as one pass a family).
     #[inline(always)]
     pub fn gather(&mut self, families: &[FamilyT<T>], body: Body<'_, T>, nx: usize, p0: usize, len: usize) {
         let (im, fr) = (&body.inv_mass[p0..p0 + len], &body.free[p0..p0 + len]);
         let own0 = 2 * nx;
         for (d, acc) in self.accel.c.iter_mut().enumerate() {
             let acc = &mut acc[..len];
-            acc.fill(T::zero());
-            for (fam, buf) in families.iter().zip(&self.force) {
-                let f = &buf.c[d];
-                let own = &f[own0..own0 + len];
-                let o = (own0 as isize - fam.offset) as usize;
-                let other = &f[o..o + len];
-                for q in 0..len {
-                    acc[q] = acc[q] + (own[q] - other[q]);
+            let pair = |k: usize| {
+                let f = &self.force[k].c[d];
+                let o = (own0 as isize - families[k].offset) as usize;
+                (&f[own0..own0 + len], &f[o..o + len])
+            };
+            let mut k = 0;
+            while k < families.len() {
+                let first = k == 0;
+                if families.len() - k >= 4 {
+                    add_families(acc, [pair(k), pair(k + 1), pair(k + 2), pair(k + 3)], first);
+                    k += 4;
+                } else {
+                    add_families(acc, [pair(k)], first);
+                    k += 1;
                 }
+            }
+            if families.is_empty() {
+                acc.fill(T::zero());
             }
             let g = body.gravity[d];
             for q in 0..len {
                 acc[q] = acc[q] * im[q] + g * fr[q];
             }
         }
+    }
+}
+
+/// `acc += (own - other)` for `K` families in order (from 0 if `first`).
+#[inline(always)]
+fn add_families<T: Real, const K: usize>(acc: &mut [T], f: [(&[T], &[T]); K], first: bool) {
+    let n = acc.len();
+    let f = f.map(|(own, other)| (&own[..n], &other[..n]));
+    for q in 0..n {
+        let mut s = if first { T::zero() } else { acc[q] };
+        for (own, other) in f {
+            s = s + (own[q] - other[q]);
+        }
+        acc[q] = s;
     }
 }
 
