@@ -59,8 +59,13 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 
 /// Cloths with at least this many points run their sweeps on rayon's threads.
 pub const PARALLEL_POINTS: usize = 4096;
-/// Points per block of a sweep (the block's temporaries stay in L1/L2).
-const BLOCK_POINTS: usize = 1024;
+/// Points per block of a sweep (the block's temporaries stay in L2). Each
+/// block ends by moving the two rows of forces the next one reads to the top
+/// of the buffer: at 512 points a row, 1,024-point blocks (two rows) copied as
+/// many forces as they computed. 4,096 measured 13-20 % faster than 1,024 at
+/// 512 x 512 and 7-16 % at 128 x 128, 8,192 slower again at 512 x 512 (one
+/// thread, AMD EPYC with 512 KiB of L2 a core); 32 x 32 is one block either way.
+const BLOCK_POINTS: usize = 4096;
 /// RK4 runs as a wavefront (`wave`) when each state array has at least this
 /// many bytes: below it, the three dozen arrays fit in L2 anyway (2 MiB on the
 /// Xeon measured), and four sweeps of fewer, larger blocks were 2-4 % faster
