@@ -149,11 +149,18 @@ impl<T: Real> Band<T> {
         }
     }
 
-    /// Moves the last two rows of a `rows`-row block to the top of the force buffer.
-    pub fn shift_force_rows(&mut self, nx: usize, rows: usize) {
-        for f in &mut self.force {
+    /// Hands a `rows`-row block's forces on to the next block: per family, the
+    /// `offset` slots above the block that the gather reads as second points
+    /// (the last `offset` slots of this block) go just above the block's rows.
+    /// Only those: at most two rows (a family reaches at most two rows up),
+    /// one slot for a family along a row.
+    pub fn shift_force_rows(&mut self, families: &[FamilyT<T>], nx: usize, rows: usize) {
+        let (own0, end) = (2 * nx, (2 + rows) * nx);
+        for (fam, f) in families.iter().zip(&mut self.force) {
+            let o = fam.offset as usize;
+            debug_assert!(fam.offset > 0 && o <= own0, "a family reaches 1 to 2 rows up");
             for c in f.c.iter_mut() {
-                c.copy_within(rows * nx..(rows + 2) * nx, 0);
+                c.copy_within(end - o..end, own0 - o);
             }
         }
     }

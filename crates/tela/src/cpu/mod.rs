@@ -369,7 +369,7 @@ fn sweep_block<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, block: &mut S
     if matches!(ctx.update, Update::Rk4Finish { .. } | Update::Euler { .. }) {
         load_state_as_next(block);
     }
-    band.shift_force_rows(nx, j1 - j0);
+    band.shift_force_rows(fams, nx, j1 - j0);
 }
 
 /// Every collider in order: the paper's sphere methods on their fast path,
