@@ -24,9 +24,11 @@
 //! and 3 x families arrays to build and stream every step; the same
 //! expression in the same order, so the same bits. (A kernel fused per point,
 //! 16 points loading their own state once for every family, measured slower:
-//! the kernel is bound by the square root and the division, which cannot
-//! change without changing bits, and the chunks' edge masks and per-row
-//! dispatch cost more than the loads they saved.)
+//! the chunks' edge masks and per-row dispatch cost more than the loads they
+//! saved. Splitting the loop in three, so that the square roots and divisions
+//! run alone, was no faster either: a C copy of the loop with AVX2 runs nearly
+//! as fast with both taken out, so it is bound by its 18 loads and 3 stores a
+//! spring, which is why the arrays start at staggered page offsets, `Lane`.)
 
 use std::ops::Range;
 
