@@ -58,7 +58,9 @@ use crate::scene::{Integrator, Scene};
 use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 
 /// Cloths with at least this many points run their sweeps on rayon's threads.
-pub const PARALLEL_POINTS: usize = 4096;
+/// At 32 x 32 two threads ran RK4 at 30.2k steps/s against 27.9k on one
+/// (medians of 8 alternated runs) and XPBD 10-30 % faster (AMD EPYC, 2 cores).
+pub const PARALLEL_POINTS: usize = 1024;
 /// Points per block of a sweep (the block's temporaries stay in L2). Each
 /// block ends by moving the two rows of forces the next one reads to the top
 /// of the buffer: at 512 points a row, 1,024-point blocks (two rows) copied as
