@@ -59,7 +59,9 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 
 /// Cloths with at least this many points run their sweeps on rayon's threads.
 /// At 32 x 32 two threads ran RK4 at 30.2k steps/s against 27.9k on one
-/// (medians of 8 alternated runs) and XPBD 10-30 % faster (AMD EPYC, 2 cores).
+/// (medians of 8 alternated runs) and XPBD 10-30 % faster (AMD EPYC, 2 cores),
+/// when both cores were free: a step joins its threads four times, so one
+/// core busy with other work stalls it (`threads = 1` then runs faster).
 pub const PARALLEL_POINTS: usize = 1024;
 /// Points per block of a sweep (the block's temporaries stay in L2). Each
 /// block ends by moving the two rows of forces the next one reads to the top
