@@ -64,9 +64,9 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 /// core busy with other work stalls it (`threads = 1` then runs faster).
 pub const PARALLEL_POINTS: usize = 1024;
 /// Points per block of a sweep (the block's temporaries stay in L2). Each
-/// block ends by moving the two rows of forces the next one reads to the top
-/// of the buffer: at 512 points a row, 1,024-point blocks (two rows) copied as
-/// many forces as they computed. 4,096 measured 13-20 % faster than 1,024 at
+/// block ends by handing on the forces the next one reads: with 1,024-point
+/// blocks (two rows at 512 points a row) the hand-on of two whole rows copied
+/// as many forces as the block computed. 4,096 measured 13-20 % faster than 1,024 at
 /// 512 x 512 and 7-16 % at 128 x 128, 8,192 slower again at 512 x 512 (one
 /// thread, AMD EPYC with 512 KiB of L2 a core); 32 x 32 is one block either way.
 const BLOCK_POINTS: usize = 4096;

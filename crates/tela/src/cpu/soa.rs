@@ -36,14 +36,13 @@ impl<T: Real> Lane<T> {
         let size = std::mem::size_of::<T>();
         let page = PAGE_LINES * 64 / size;
         let mut buf = Vec::with_capacity(it.len() + page);
-        buf.resize(page, T::zero());
         let line = NEXT.with(|k| k.replace(k.get() + STAGGER_LINES)) % PAGE_LINES;
         let at = buf.as_ptr() as usize;
         let want = (line * 64 + PAGE_LINES * 64 - at % (PAGE_LINES * 64)) % (PAGE_LINES * 64);
         // Allocations are aligned to 16 bytes at least, so `want` is a whole
         // number of values (else the nearest below).
         let start = want / size;
-        buf.truncate(start);
+        buf.resize(start, T::zero());
         buf.extend(it);
         Self { buf, start }
     }
@@ -90,18 +89,6 @@ impl<'a, T> IntoIterator for &'a mut Lane<T> {
     }
 }
 
-impl<T: Real> Clone for Lane<T> {
-    fn clone(&self) -> Self {
-        Self::from_iter_staggered(self.iter().copied())
-    }
-}
-
-impl<T: Real> Default for Lane<T> {
-    fn default() -> Self {
-        Self::zeros(0)
-    }
-}
-
 impl<T: std::fmt::Debug> std::fmt::Debug for Lane<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_list().entries(self.iter()).finish()
@@ -111,18 +98,6 @@ impl<T: std::fmt::Debug> std::fmt::Debug for Lane<T> {
 #[derive(Debug)]
 pub struct Soa<T> {
     pub c: [Lane<T>; 3],
-}
-
-impl<T: Real> Clone for Soa<T> {
-    fn clone(&self) -> Self {
-        Self { c: self.c.clone() }
-    }
-}
-
-impl<T: Real> Default for Soa<T> {
-    fn default() -> Self {
-        Self::zeros(0)
-    }
 }
 
 impl<T: Real> Soa<T> {
@@ -189,8 +164,6 @@ mod tests {
         offsets.sort_unstable();
         offsets.dedup();
         assert_eq!(offsets.len(), 9, "nine arrays allocated in a row share no page offset");
-        let copy = lanes[3].clone();
-        assert_eq!(&copy[..], &lanes[3][..]);
         let z = Soa::<f64>::zeros(1000);
         assert!(z.c.iter().all(|c| c.len() == 1000 && c.iter().all(|&x| x == 0.0)));
     }
