@@ -24,6 +24,12 @@ pub struct FaceState {
     pub swept: Vec<f64>,
     /// Whether to compute `swept`.
     track: bool,
+    /// Whether `x` holds the state as the last `after_step` left it; within a
+    /// frame the next step starts there, so `before_step` takes it instead of
+    /// reading the state again.
+    x_is_state: bool,
+    /// The vertices this step's passes wrote to the state.
+    written: Vec<u32>,
 }
 
 fn read<T: Real>(c: &Compensated<T>, out: &mut [DVec3]) {
@@ -66,14 +72,26 @@ impl FaceState {
             w: fabric.inv_mass.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect(),
             swept: Vec::new(),
             track,
+            x_is_state: false,
+            written: Vec::new(),
         }
+    }
+
+    /// Before a frame: the state may have been written since the last step.
+    pub fn begin_frame(&mut self) {
+        self.x_is_state = false;
     }
 
     /// Before a step: its start positions, if a collider has faces on.
     pub fn before_step<T: Real>(&mut self, pos: &Compensated<T>, colliders: &[StepCollider]) {
         if colliders.iter().any(|c| c.frame.contact.faces) {
-            read(pos, &mut self.x0);
+            if self.x_is_state {
+                std::mem::swap(&mut self.x0, &mut self.x);
+            } else {
+                read(pos, &mut self.x0);
+            }
         }
+        self.x_is_state = false;
     }
 
     /// After a step: the face pass of every collider with faces on, in order,
@@ -108,15 +126,21 @@ impl FaceState {
                 write(pos, i, self.x[i]);
                 write(vel, i, self.v[i]);
             }
+            self.written.extend_from_slice(self.pass.moved_vertices());
         }
-        if !self.track {
-            return changed;
+        if self.track {
+            self.swept.resize(colliders.len(), 0.0);
+            for (k, c) in colliders.iter().enumerate() {
+                let d = self.pass.max_depth_in_step(&c.frame.shape, &c.end, &self.x);
+                self.swept[k] = self.swept[k].max(d);
+            }
         }
-        self.swept.resize(colliders.len(), 0.0);
-        for (k, c) in colliders.iter().enumerate() {
-            let d = self.pass.max_depth_in_step(&c.frame.shape, &c.end, &self.x);
-            self.swept[k] = self.swept[k].max(d);
+        // What the state now holds: the two-float rounding of the pass's values.
+        for &i in &self.written {
+            self.x[i as usize] = read_one(pos, i as usize);
         }
+        self.written.clear();
+        self.x_is_state = true;
         changed
     }
 }

@@ -703,6 +703,7 @@ impl<T: Real> Backend for CpuBackend<T> {
         if let Some(f) = &mut self.faces {
             f.swept.clear();
             f.swept.resize(colliders.len(), 0.0);
+            f.begin_frame();
         }
         pool.install(|| {
             for s in 1..=substeps {
