@@ -213,12 +213,18 @@ impl Shape {
         if !(nn.is_finite() && nn > 1e-6 * e1.length_squared() * e2.length_squared()) {
             return 0.0;
         }
-        let (h0, h1) = (n.dot(s0 - a), n.dot(s1 - a));
+        let size = |v: DVec3| v.abs().element_sum();
+        // A sphere's two ends are one point: the same values, computed once.
+        let (h0, h1, ends) = if s0 == s1 {
+            let h = n.dot(s0 - a);
+            (h, h, size(s0 - a))
+        } else {
+            (n.dot(s0 - a), n.dot(s1 - a), size(s0 - a).max(size(s1 - a)))
+        };
         if !((h0 > 0.0 && h1 > 0.0) || (h0 < 0.0 && h1 < 0.0)) || !(h0.is_finite() && h1.is_finite()) {
             return 0.0;
         }
-        let size = |v: DVec3| v.abs().element_sum();
-        let margin = 1e-9 * (size(s0 - a).max(size(s1 - a)) + size(e1) + size(e2));
+        let margin = 1e-9 * (ends + size(e1) + size(e2));
         let reach2 = (radius + margin) * (radius + margin) * nn;
         let h2 = (h0 * h0).min(h1 * h1);
         if h2 > reach2 {
