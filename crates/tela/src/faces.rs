@@ -236,6 +236,75 @@ fn l1(v: DVec3) -> f64 {
     v.abs().element_sum()
 }
 
+/// Componentwise min and max by comparison (one instruction a component,
+/// where `f64::min` also has to pick the non-NaN operand), and a max of two
+/// non-negative figures: for the tile boxes, whose NaNs nothing reads.
+#[inline]
+fn min3(a: DVec3, b: DVec3) -> DVec3 {
+    DVec3::new(if a.x < b.x { a.x } else { b.x }, if a.y < b.y { a.y } else { b.y }, if a.z < b.z { a.z } else { b.z })
+}
+#[inline]
+fn max3(a: DVec3, b: DVec3) -> DVec3 {
+    DVec3::new(if a.x > b.x { a.x } else { b.x }, if a.y > b.y { a.y } else { b.y }, if a.z > b.z { a.z } else { b.z })
+}
+#[inline]
+fn max1(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The box of each vertex row's stretch in each tile column, of `x` grown by
+/// the most `spread(i)` of its vertices gives (how far, in the 1-norm, the
+/// vertex moved in the step: then the box holds where it started too).
+/// `spread` is called once per vertex, in order.
+fn row_boxes(
+    x: &[DVec3],
+    nx: usize,
+    rows: usize,
+    cols: usize,
+    out: &mut [(DVec3, DVec3)],
+    mut spread: impl FnMut(usize) -> f64,
+) {
+    if cols == 0 {
+        (0..x.len()).for_each(|i| {
+            spread(i);
+        });
+        return;
+    }
+    let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY), 0.0);
+    // Padded by the rounding of the spread (relative, a few ulps) and of the
+    // subtraction (of the coordinates' size), so that the box holds the true
+    // start positions, not only rounded ones.
+    let grown = |(lo, hi, g): (DVec3, DVec3, f64)| {
+        let pad = DVec3::splat(g * (1.0 + 8.0 * f64::EPSILON)) + lo.abs().max(hi.abs()) * (4.0 * f64::EPSILON);
+        (lo - pad, hi + pad)
+    };
+    for r in 0..rows {
+        let mut acc = empty;
+        let mut c = 0;
+        for j in 0..nx {
+            let i = r * nx + j;
+            let (p, d) = (x[i], spread(i));
+            acc = (min3(acc.0, p), max3(acc.1, p), max1(acc.2, d));
+            // A stretch ends on the vertex the next one starts with.
+            if j > 0 && (j % TILE == 0 || j == nx - 1) {
+                out[r * cols + c] = grown(acc);
+                c += 1;
+                acc = (p, p, d);
+            }
+        }
+    }
+}
+
+/// How far (1-norm) the corrections of earlier colliders of the step moved
+/// the triangle's vertices from `after`, the point response's positions.
+fn corrected_by(tri: [u32; 3], x: &[DVec3], after: &[DVec3]) -> f64 {
+    tri.map(|i| l1(x[i as usize] - after[i as usize])).into_iter().fold(0.0, f64::max)
+}
+
 /// What step 1 reads, for the vertices a test needs.
 #[derive(Clone, Copy)]
 struct Inputs<'a> {
@@ -273,6 +342,8 @@ pub struct FacePass {
     /// The current collider's candidate triangles and their vertices.
     cand: Vec<u32>,
     cand_vertices: Vec<u32>,
+    /// The candidates the first iteration tests (the certificates skip the rest).
+    to_test: Vec<u32>,
     /// `epoch` marks the current collider's candidate vertices and triangles.
     stamp: Vec<u32>,
     tri_stamp: Vec<u32>,
@@ -361,6 +432,7 @@ impl FacePass {
             normal: vec![DVec3::ZERO; n],
             cand: Vec::with_capacity(m),
             cand_vertices: Vec::with_capacity(n),
+            to_test: Vec::with_capacity(m),
             stamp: vec![0; n],
             tri_stamp: vec![0; m],
             epoch: 0,
@@ -390,48 +462,45 @@ impl FacePass {
         &self.topo
     }
 
-    /// The tile boxes of a step: of `x` (and `x0`, if given). One step's
-    /// colliders share them ([`FacePass::apply_in_step`] grows them by the
-    /// vertices it moves, so that they keep holding every position).
+    /// The tile boxes of a step: of `x`, and if `x0` is given grown per
+    /// vertex row stretch by the most (1-norm) any of its vertices moved from
+    /// `x0`, so that they hold `x0` too. One step's colliders share them
+    /// ([`FacePass::apply_in_step`] grows them by the vertices it moves, so
+    /// that they keep holding every position).
     pub fn begin_step(&mut self, x0: Option<&[DVec3]>, x: &[DVec3]) {
         self.step += 1;
         self.corrected = false;
-        match x0 {
-            // Without certificates nothing reads the motion bounds.
-            Some(_) if !self.certify => self.after_step = 0,
-            Some(x0) if self.after_step + 1 == self.step => {
-                for (((m, y), &a), &b) in self.motion.iter_mut().zip(&mut self.after).zip(x0).zip(x) {
-                    *m = l1(a - *y) + l1(b - a);
-                    *y = b;
-                }
-                self.after_step = self.step;
-            }
-            Some(_) => {
-                self.after.copy_from_slice(x);
-                self.motion.fill(f64::INFINITY);
-                self.after_step = self.step;
-            }
-            None => self.after_step = 0,
-        }
         let (nx, cols) = (self.nx, self.tile_cols);
+        let rows = if cols == 0 { 0 } else { self.row_boxes.len() / cols };
+        let chain = self.certify && self.after_step + 1 == self.step;
+        let boxes = &mut self.row_boxes;
+        // One sweep over the vertices: each one's motion bound (without
+        // certificates nothing reads them) and the row boxes.
+        match x0 {
+            Some(x0) if chain => {
+                let (motion, after) = (&mut self.motion[..], &mut self.after[..]);
+                row_boxes(x, nx, rows, cols, boxes, |i| {
+                    let (p, q) = (x[i], x0[i]);
+                    let spread = l1(p - q);
+                    motion[i] = l1(q - after[i]) + spread;
+                    after[i] = p;
+                    spread
+                });
+            }
+            Some(x0) => {
+                if self.certify {
+                    self.after.copy_from_slice(x);
+                    self.motion.fill(f64::INFINITY);
+                }
+                row_boxes(x, nx, rows, cols, boxes, |i| l1(x[i] - x0[i]));
+            }
+            None => row_boxes(x, nx, rows, cols, boxes, |_| 0.0),
+        }
+        self.after_step = if x0.is_some() && self.certify { self.step } else { 0 };
         if cols == 0 {
             return;
         }
         let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        let span = |points: &[DVec3], (lo, hi): (DVec3, DVec3)| {
-            points.iter().fold((lo, hi), |(lo, hi), &p| (lo.min(p), hi.max(p)))
-        };
-        let rows = self.row_boxes.len() / cols;
-        for r in 0..rows {
-            for c in 0..cols {
-                let (i0, i1) = (r * nx + c * TILE, r * nx + ((c + 1) * TILE).min(nx - 1));
-                let mut b = span(&x[i0..=i1], empty);
-                if let Some(x0) = x0 {
-                    b = span(&x0[i0..=i1], b);
-                }
-                self.row_boxes[r * cols + c] = b;
-            }
-        }
         // Min and max are exact: the same boxes as vertex by vertex.
         for (k, b) in self.boxes.iter_mut().enumerate() {
             let (tr, c) = (k / cols, k % cols);
@@ -439,7 +508,7 @@ impl FacePass {
             *b = self.row_boxes[tr * TILE * cols + c..=r1 * cols + c]
                 .iter()
                 .step_by(cols)
-                .fold(empty, |(lo, hi), &(l, h)| (lo.min(l), hi.max(h)));
+                .fold(empty, |(lo, hi), &(l, h)| (min3(lo, l), max3(hi, h)));
         }
     }
 
@@ -598,37 +667,36 @@ impl FacePass {
             // vertex): only the candidates around a moved vertex are tested.
             let round = self.next_round();
             if it == 0 {
-                for k in 0..self.cand.len() {
-                    let t = self.cand[k];
-                    let Some(c) = certs.as_mut() else {
-                        self.test(&shape, &src, t, true, w);
-                        continue;
-                    };
-                    let tu = t as usize;
-                    let tri = self.topo.triangles[tu];
-                    // What earlier colliders' corrections of this step moved its vertices.
-                    let before = |x: &[DVec3], y: &[DVec3]| {
-                        if earlier {
-                            tri.map(|i| l1(x[i as usize] - y[i as usize])).into_iter().fold(0.0, f64::max)
-                        } else {
-                            0.0
-                        }
-                    };
-                    if let Some((scale, slide)) = skip {
-                        if c.left_step[tu] + 1 == step {
-                            let [i, j, l] = tri.map(|i| self.motion[i as usize]);
-                            let left = c.left[tu] - scale * (i.max(j).max(l) + slide);
-                            if left - scale * before(src.x, &self.after) > 0.0 {
+                // Certified triangles whose clearance outlasts their motion
+                // bound are skipped; the rest are tested, in candidate order.
+                self.to_test.clear();
+                match (certs.as_mut(), skip) {
+                    (Some(c), Some((scale, slide))) => {
+                        let (tris, motion, after) = (&self.topo.triangles, &self.motion, &self.after);
+                        for &t in &self.cand {
+                            let tu = t as usize;
+                            let [i, j, l] = tris[tu].map(|i| i as usize);
+                            let left = c.left[tu] - scale * (motion[i].max(motion[j]).max(motion[l]) + slide);
+                            let before = if earlier { corrected_by(tris[tu], src.x, after) } else { 0.0 };
+                            if c.left_step[tu] + 1 == step && left - scale * before > 0.0 {
                                 c.left[tu] = left;
                                 c.left_step[tu] = step;
                                 self.skipped += 1;
-                                continue;
+                            } else {
+                                self.to_test.push(t);
                             }
                         }
                     }
+                    _ => self.to_test.extend_from_slice(&self.cand),
+                }
+                let scale = skip.map_or(TURNED_L1, |s| s.0);
+                for k in 0..self.to_test.len() {
+                    let t = self.to_test[k];
                     let clear = self.test(&shape, &src, t, true, w);
-                    let scale = skip.map_or(TURNED_L1, |s| s.0);
-                    let clear = clear - scale * before(src.x, &self.after);
+                    let Some(c) = certs.as_mut() else { continue };
+                    let tu = t as usize;
+                    let before = if earlier { corrected_by(self.topo.triangles[tu], src.x, &self.after) } else { 0.0 };
+                    let clear = clear - scale * before;
                     if clear > 0.0 {
                         c.left[tu] = clear;
                         c.left_step[tu] = step;
