@@ -95,7 +95,12 @@
 //! every position 2.2 or 2.3 would test is closer than `m` to `T1`, so outside
 //! (the sdf is 1-Lipschitz): no correction, as the test would find; an
 //! iteration after the first likewise skips a triangle certified this step
-//! whose vertices the corrections moved less than what it has left. A step
+//! whose vertices the corrections moved less than what it has left. A tile
+//! all of whose triangles are certified keeps the least of their clearances
+//! as its own, and while that outlasts the largest motion bound of its
+//! vertices (plus the collider's translation) the whole tile is skipped
+//! without looking at its triangles; its triangles then have at least what
+//! the tile has left. A step
 //! in which the collider's pass did not see the triangle (its tile culled,
 //! the pass not run, another shape) voids its certificate. The CPU computes a
 //! vertex's step 1 only when a test needs it.
@@ -223,11 +228,35 @@ struct Certificates {
     /// Per triangle: the clearance left, and the step it holds at.
     left: Vec<f64>,
     left_step: Vec<u64>,
+    /// Per tile: a clearance left that every one of its triangles has (at
+    /// most the least of theirs), and the step it holds at.
+    tile_left: Vec<f64>,
+    tile_step: Vec<u64>,
 }
 
 impl Certificates {
-    fn new(shape: Shape, triangles: usize) -> Self {
-        Self { shape, end: Pose::default(), step: 0, left: vec![0.0; triangles], left_step: vec![0; triangles] }
+    fn new(shape: Shape, triangles: usize, tiles: usize) -> Self {
+        Self {
+            shape,
+            end: Pose::default(),
+            step: 0,
+            left: vec![0.0; triangles],
+            left_step: vec![0; triangles],
+            tile_left: vec![0.0; tiles],
+            tile_step: vec![0; tiles],
+        }
+    }
+
+    /// What triangle `t` of tile `k` has left at `step`, if known.
+    #[inline]
+    fn left_at(&self, t: usize, k: usize, step: u64) -> Option<f64> {
+        if self.left_step[t] == step {
+            Some(self.left[t])
+        } else if self.tile_step[k] == step {
+            Some(self.tile_left[k])
+        } else {
+            None
+        }
     }
 }
 
@@ -260,13 +289,15 @@ fn max1(a: f64, b: f64) -> f64 {
 /// the most `spread(i)` of its vertices gives (how far, in the 1-norm, the
 /// vertex moved in the step: then the box holds where it started too).
 /// `spread` is called once per vertex, in order.
+/// Along with it, each stretch's largest motion bound, the second figure
+/// `spread` returns.
 fn row_boxes(
     x: &[DVec3],
     nx: usize,
     rows: usize,
     cols: usize,
-    out: &mut [(DVec3, DVec3)],
-    mut spread: impl FnMut(usize) -> f64,
+    (out, out_motion): (&mut [(DVec3, DVec3)], &mut [f64]),
+    mut spread: impl FnMut(usize) -> (f64, f64),
 ) {
     if cols == 0 {
         (0..x.len()).for_each(|i| {
@@ -283,17 +314,19 @@ fn row_boxes(
         (lo - pad, hi + pad)
     };
     for r in 0..rows {
-        let mut acc = empty;
+        let (mut acc, mut most) = (empty, 0.0);
         let mut c = 0;
         for j in 0..nx {
             let i = r * nx + j;
-            let (p, d) = (x[i], spread(i));
+            let (p, (d, m)) = (x[i], spread(i));
             acc = (min3(acc.0, p), max3(acc.1, p), max1(acc.2, d));
+            most = max1(most, m);
             // A stretch ends on the vertex the next one starts with.
             if j > 0 && (j % TILE == 0 || j == nx - 1) {
                 out[r * cols + c] = grown(acc);
+                out_motion[r * cols + c] = most;
                 c += 1;
-                acc = (p, p, d);
+                (acc, most) = ((p, p, d), m);
             }
         }
     }
@@ -332,6 +365,11 @@ pub struct FacePass {
     /// stretch in each tile column; per vertex, the tiles that hold it.
     boxes: Vec<(DVec3, DVec3)>,
     row_boxes: Vec<(DVec3, DVec3)>,
+    /// Per tile and per row stretch, the largest motion bound of its
+    /// vertices this step; per triangle, its tile.
+    tile_motion: Vec<f64>,
+    row_motion: Vec<f64>,
+    tri_tile: Vec<u32>,
     nx: usize,
     tile_cols: usize,
     /// Per tile, whether the last gather took it, and for which collider slot
@@ -369,8 +407,10 @@ pub struct FacePass {
     /// the vertices moved, in the order they first moved.
     nudge: Vec<f64>,
     moved_list: Vec<u32>,
-    /// Triangle tests the certificates saved, in all; whether to keep them.
+    /// Triangle tests the certificates saved, in all (and how many of them
+    /// by a tile's); whether to keep them.
     skipped: u64,
+    skipped_by_tiles: u64,
     certify: bool,
     step: u64,
     /// Per vertex, the pass (one collider's, counted) whose `sdf` and `disp` it holds.
@@ -413,7 +453,16 @@ impl FacePass {
         let boxes = vec![(DVec3::ZERO, DVec3::ZERO); tiles.len()];
         let tile_hit = vec![false; tiles.len()];
         let tile_cols = cx.div_ceil(TILE);
+        let mut tri_tile = vec![0; m];
+        for (k, t) in tiles.iter().enumerate() {
+            for &tr in &t.triangles {
+                tri_tile[tr as usize] = k as u32;
+            }
+        }
         Self {
+            tile_motion: vec![f64::INFINITY; tiles.len()],
+            row_motion: vec![f64::INFINITY; ny * tile_cols],
+            tri_tile,
             topo,
             tiles,
             boxes,
@@ -450,6 +499,7 @@ impl FacePass {
             nudge: vec![0.0; n],
             moved_list: Vec::with_capacity(n),
             skipped: 0,
+            skipped_by_tiles: 0,
             certify: true,
             step: 0,
             ready: vec![0; n],
@@ -473,7 +523,7 @@ impl FacePass {
         let (nx, cols) = (self.nx, self.tile_cols);
         let rows = if cols == 0 { 0 } else { self.row_boxes.len() / cols };
         let chain = self.certify && self.after_step + 1 == self.step;
-        let boxes = &mut self.row_boxes;
+        let boxes = (&mut self.row_boxes[..], &mut self.row_motion[..]);
         // One sweep over the vertices: each one's motion bound (without
         // certificates nothing reads them) and the row boxes.
         match x0 {
@@ -482,9 +532,10 @@ impl FacePass {
                 row_boxes(x, nx, rows, cols, boxes, |i| {
                     let (p, q) = (x[i], x0[i]);
                     let spread = l1(p - q);
-                    motion[i] = l1(q - after[i]) + spread;
+                    let m = l1(q - after[i]) + spread;
+                    motion[i] = m;
                     after[i] = p;
-                    spread
+                    (spread, m)
                 });
             }
             Some(x0) => {
@@ -492,9 +543,9 @@ impl FacePass {
                     self.after.copy_from_slice(x);
                     self.motion.fill(f64::INFINITY);
                 }
-                row_boxes(x, nx, rows, cols, boxes, |i| l1(x[i] - x0[i]));
+                row_boxes(x, nx, rows, cols, boxes, |i| (l1(x[i] - x0[i]), f64::INFINITY));
             }
-            None => row_boxes(x, nx, rows, cols, boxes, |_| 0.0),
+            None => row_boxes(x, nx, rows, cols, boxes, |_| (0.0, f64::INFINITY)),
         }
         self.after_step = if x0.is_some() && self.certify { self.step } else { 0 };
         if cols == 0 {
@@ -502,13 +553,15 @@ impl FacePass {
         }
         let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         // Min and max are exact: the same boxes as vertex by vertex.
-        for (k, b) in self.boxes.iter_mut().enumerate() {
+        for (k, (b, m)) in self.boxes.iter_mut().zip(&mut self.tile_motion).enumerate() {
             let (tr, c) = (k / cols, k % cols);
             let r1 = ((tr + 1) * TILE).min(rows - 1);
-            *b = self.row_boxes[tr * TILE * cols + c..=r1 * cols + c]
-                .iter()
-                .step_by(cols)
-                .fold(empty, |(lo, hi), &(l, h)| (min3(lo, l), max3(hi, h)));
+            let (mut lo, mut hi, mut most) = (empty.0, empty.1, 0.0);
+            for s in (tr * TILE..=r1).map(|r| r * cols + c) {
+                let (l, h) = self.row_boxes[s];
+                (lo, hi, most) = (min3(lo, l), max3(hi, h), max1(most, self.row_motion[s]));
+            }
+            (*b, *m) = ((lo, hi), most);
         }
     }
 
@@ -593,7 +646,7 @@ impl FacePass {
         }
         match self.certs[slot].take() {
             Some(c) if c.shape == *shape => Some(c),
-            _ => Some(Certificates::new(*shape, self.corr.len())),
+            _ => Some(Certificates::new(*shape, self.corr.len(), self.tiles.len())),
         }
     }
 
@@ -668,22 +721,40 @@ impl FacePass {
             let round = self.next_round();
             if it == 0 {
                 // Certified triangles whose clearance outlasts their motion
-                // bound are skipped; the rest are tested, in candidate order.
+                // bound are skipped, a whole tile at once where its
+                // certificate does; the rest are tested, in candidate order.
                 self.to_test.clear();
                 match (certs.as_mut(), skip) {
                     (Some(c), Some((scale, slide))) => {
                         let (tris, motion, after) = (&self.topo.triangles, &self.motion, &self.after);
-                        for &t in &self.cand {
-                            let tu = t as usize;
-                            let [i, j, l] = tris[tu].map(|i| i as usize);
-                            let left = c.left[tu] - scale * (motion[i].max(motion[j]).max(motion[l]) + slide);
-                            let before = if earlier { corrected_by(tris[tu], src.x, after) } else { 0.0 };
-                            if c.left_step[tu] + 1 == step && left - scale * before > 0.0 {
-                                c.left[tu] = left;
-                                c.left_step[tu] = step;
-                                self.skipped += 1;
-                            } else {
-                                self.to_test.push(t);
+                        for (k, tile) in self.tiles.iter().enumerate() {
+                            if !self.tile_hit[k] {
+                                continue;
+                            }
+                            if !earlier && c.tile_step[k] + 1 == step {
+                                let left = c.tile_left[k] - scale * (self.tile_motion[k] + slide);
+                                if left > 0.0 {
+                                    c.tile_left[k] = left;
+                                    c.tile_step[k] = step;
+                                    self.skipped += tile.triangles.len() as u64;
+                                    self.skipped_by_tiles += tile.triangles.len() as u64;
+                                    continue;
+                                }
+                            }
+                            for &t in &tile.triangles {
+                                let tu = t as usize;
+                                let [i, j, l] = tris[tu].map(|i| i as usize);
+                                let before = if earlier { corrected_by(tris[tu], src.x, after) } else { 0.0 };
+                                let was = c.left_at(tu, k, step - 1);
+                                let left =
+                                    was.unwrap_or(0.0) - scale * (motion[i].max(motion[j]).max(motion[l]) + slide);
+                                if was.is_some() && left - scale * before > 0.0 {
+                                    c.left[tu] = left;
+                                    c.left_step[tu] = step;
+                                    self.skipped += 1;
+                                } else {
+                                    self.to_test.push(t);
+                                }
                             }
                         }
                     }
@@ -702,6 +773,22 @@ impl FacePass {
                         c.left_step[tu] = step;
                     }
                 }
+                // A tile all of whose triangles are certified now gets the
+                // least of their clearances (one skipped whole keeps its own).
+                if let Some(c) = certs.as_mut() {
+                    for (k, tile) in self.tiles.iter().enumerate() {
+                        if !self.tile_hit[k] || c.tile_step[k] == step {
+                            continue;
+                        }
+                        let least = tile.triangles.iter().try_fold(f64::INFINITY, |m, &t| {
+                            (c.left_step[t as usize] == step).then(|| m.min(c.left[t as usize]))
+                        });
+                        if let Some(least) = least {
+                            c.tile_left[k] = least;
+                            c.tile_step[k] = step;
+                        }
+                    }
+                }
             } else {
                 for k in 0..self.moved_before.len() {
                     let i = self.moved_before[k] as usize;
@@ -712,7 +799,7 @@ impl FacePass {
                             // Certified this step and nudged less than its clearance: still out.
                             if let Some(c) = certs.as_ref() {
                                 let tu = t as usize;
-                                if c.left_step[tu] == step {
+                                if let Some(left) = c.left_at(tu, self.tri_tile[tu] as usize, step) {
                                     let nudge = |i: u32| {
                                         let i = i as usize;
                                         if self.ready[i] == self.pass {
@@ -722,7 +809,7 @@ impl FacePass {
                                         }
                                     };
                                     let [a, b, d] = self.topo.triangles[tu].map(nudge);
-                                    if c.left[tu] - a.max(b).max(d) > 0.0 {
+                                    if left - a.max(b).max(d) > 0.0 {
                                         self.skipped += 1;
                                         continue;
                                     }
@@ -815,6 +902,12 @@ impl FacePass {
     /// How many triangle tests the clearance certificates saved so far.
     pub fn skipped(&self) -> u64 {
         self.skipped
+    }
+
+    /// How many of [`FacePass::skipped`] a tile's certificate saved.
+    #[cfg(test)]
+    fn skipped_by_tiles(&self) -> u64 {
+        self.skipped_by_tiles
     }
 
     /// The vertices the last [`FacePass::find_in_step`] moved.
@@ -1117,7 +1210,9 @@ mod tests {
         // box turned 30 degrees sliding along z and a capsule that turns,
         // through 260 steps:
         // one pass kept from step to step (certificates) against a new pass
-        // every step (none), the same bits at every step.
+        // every step (none), the same bits at every step; and every clearance
+        // the first collider's triangles and tiles claim is at most the exact
+        // one (leaving out either motion term of the bounds fails by step 14).
         let mut s = Scene::load("paper-static").unwrap();
         (s.cloth.nx, s.cloth.ny) = (16, 16);
         s.cloth.origin_m = [-0.5, 0.82, -0.5];
@@ -1150,12 +1245,13 @@ mod tests {
         let mut kept = FacePass::new(&f);
         let mut x: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
         let mut v = vec![DVec3::ZERO; x.len()];
-        let mut moved = 0;
+        let (mut moved, mut claims, mut tile_claims) = (0, 0, 0);
         for step in 0..260 {
             let x0 = x.clone();
             for (p, &wi) in x.iter_mut().zip(&w) {
                 p.y -= 1e-3 * wi;
             }
+            let before = x.clone();
             let (mut xb, mut vb) = (x.clone(), v.clone());
             let mut fresh = FacePass::new(&f);
             fresh.set_certificates(false);
@@ -1167,9 +1263,27 @@ mod tests {
             }
             assert_eq!(fresh.skipped(), 0);
             assert!(x == xb && v == vb, "step {step}: the certificates changed the result");
+            // What a certificate claims for the first collider (whose pass
+            // sees the positions before any correction) is at most the exact
+            // clearance of the triangle there.
+            let sphere = colliders(step)[0];
+            let Some(Some(c)) = kept.certs.first() else { continue };
+            for (k, tile) in kept.tiles.iter().enumerate() {
+                for &t in &tile.triangles {
+                    let Some(claim) = c.left_at(t as usize, k, kept.step) else { continue };
+                    let [a, b, d] =
+                        kept.topo.triangles[t as usize].map(|i| sphere.end.inverse_apply(before[i as usize]));
+                    let clear = -sphere.shape.triangle_deepest(a, b, d).0;
+                    assert!(claim <= clear, "step {step}, triangle {t}: claims {claim} m clear, is {clear} m");
+                    claims += 1;
+                    tile_claims += usize::from(c.left_step[t as usize] != kept.step);
+                }
+            }
         }
         assert!(moved > 1000, "the cloth reached the colliders: {moved} corrections");
         assert!(kept.skipped() > 10_000, "the certificates skipped {} tests", kept.skipped());
+        assert!(kept.skipped_by_tiles() > 2_000, "the tiles' certificates skipped {} tests", kept.skipped_by_tiles());
+        assert!(tile_claims > 2_000 && claims > 20_000, "{claims} claims checked, {tile_claims} of them a tile's");
     }
 
     fn pass_depth(f: &Fabric, fr: &ColliderFrame, x: &[DVec3]) -> f64 {
