@@ -1,8 +1,10 @@
 //! Face-aware contact on the GPU (docs/physics.md §9; the steps of
 //! `tela`'s faces.rs, in `shaders/faces.wgsl`): per substep and collider with
 //! `faces = true`, [`FACE_ITERATIONS`] Jacobi iterations of two dispatches,
-//! `faces_triangles` (one record per triangle) and `faces_gather` (one writer
-//! per point), then `faces_velocity`: race-free and deterministic without atomics.
+//! `faces_triangles` (one record per triangle; after the first iteration only
+//! the cells with a corner that moved in the one before) and `faces_gather`
+//! (one writer per point), then `faces_velocity`: race-free and deterministic
+//! without atomics.
 //!
 //! The passes are told their substep, collider and iteration by a [`Step`]
 //! record at a dynamic offset: the first `substeps` records are the

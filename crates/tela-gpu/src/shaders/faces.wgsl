@@ -42,9 +42,14 @@
 //        The record: (E n, s), (b, 0).
 // 3. Gather (faces_gather): among the point's triangles in ascending order,
 //    the largest move b_slot s (a strictly larger one replaces), added to the
-//    two-float position; the point keeps that normal (face_kept, w = 1).
+//    two-float position; the point keeps that normal (face_kept, w = the
+//    iteration + 1).
 // 4. FACE_ITERATIONS iterations of 2-3 (an iteration without corrections
 //    changes nothing, so running all of them gives the CPU's early stop).
+//    After the first, a cell none of whose corners moved in the iteration
+//    before keeps its records: its triangles have the inputs with which they
+//    had no correction (one with a correction moves a free corner), as the
+//    CPU tests only the triangles around a moved vertex.
 // 5. faces_velocity: a point that moved gets collide.wgsl's step 4.6
 //    velocity treatment (restitution, friction relative to the collider's
 //    velocity at the point) with the normal it kept, and forgets it.
@@ -518,6 +523,16 @@ fn faces_triangles(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = a + params.nx + 1u;
     let d = a + params.nx;
     let t = 2u * (id.y * (params.nx - 1u) + id.x);
+    if it > 0u {
+        // Step 4: moved in the iteration before, a corner's kept w is `it`.
+        let kept = kept_base();
+        let mark = f32(it);
+        let moved = face_records[kept + a].w == mark || face_records[kept + b].w == mark
+            || face_records[kept + c].w == mark || face_records[kept + d].w == mark;
+        if !moved {
+            return;
+        }
+    }
     for (var h = 0u; h < 2u; h++) {
         let tv = select(vec3<u32>(a, c, b), vec3<u32>(a, d, c), h == 1u);
         let r = triangle_correction(k, array<u32, 3>(tv.x, tv.y, tv.z), s, it);
@@ -587,7 +602,7 @@ fn faces_gather(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     store_position(p, add_increment(position(p), best.xyz * best.w));
-    face_records[kept_base() + p] = vec4<f32>(best.xyz, 1.0);
+    face_records[kept_base() + p] = vec4<f32>(best.xyz, f32(dispatch_step.iteration + 1u));
 }
 
 // Step 5, one invocation per point: the velocity of a point that moved.
