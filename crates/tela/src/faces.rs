@@ -521,7 +521,7 @@ impl FacePass {
         self.step += 1;
         self.corrected = false;
         let (nx, cols) = (self.nx, self.tile_cols);
-        let rows = if cols == 0 { 0 } else { self.row_boxes.len() / cols };
+        let rows = self.row_boxes.len().checked_div(cols).unwrap_or(0);
         let chain = self.certify && self.after_step + 1 == self.step;
         let boxes = (&mut self.row_boxes[..], &mut self.row_motion[..]);
         // One sweep over the vertices: each one's motion bound (without
