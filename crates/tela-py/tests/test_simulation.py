@@ -236,9 +236,15 @@ def test_step_releases_the_gil(small_slope):
 
 def test_ctrl_c_stops_between_frames(small_slope):
     sim = tela.Simulation(small_slope, threads=1)
-    threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
-    with pytest.raises(KeyboardInterrupt):
-        sim.step(10**7)
+    # Python's own Ctrl-C handler, which a process started in the background
+    # by a non-interactive shell lacks (SIGINT is ignored there).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
+        with pytest.raises(KeyboardInterrupt):
+            sim.step(10**7)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     stopped = sim.frame
     assert 0 < stopped < 10**7
     # The state is a whole frame's: it goes on as a run of that many frames.
