@@ -285,23 +285,22 @@ fn max1(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The box of each vertex row's stretch in each tile column, of `x` grown by
-/// the most `spread(i)` of its vertices gives (how far, in the 1-norm, the
-/// vertex moved in the step: then the box holds where it started too).
-/// `spread` is called once per vertex, in order.
-/// Along with it, each stretch's largest motion bound, the second figure
-/// `spread` returns.
+/// Per vertex row stretch of each tile column: the box of `x` grown by the
+/// largest spread of its vertices (how far, in the 1-norm, a vertex moved in
+/// the step: then the box holds where it started too), and the largest
+/// motion bound. `moved(i)` gives vertex `i`'s (spread, motion bound); it is
+/// called once per vertex, in order.
 fn row_boxes(
     x: &[DVec3],
     nx: usize,
     rows: usize,
     cols: usize,
     (out, out_motion): (&mut [(DVec3, DVec3)], &mut [f64]),
-    mut spread: impl FnMut(usize) -> (f64, f64),
+    mut moved: impl FnMut(usize) -> (f64, f64),
 ) {
     if cols == 0 {
         (0..x.len()).for_each(|i| {
-            spread(i);
+            moved(i);
         });
         return;
     }
@@ -318,7 +317,7 @@ fn row_boxes(
         let mut c = 0;
         for j in 0..nx {
             let i = r * nx + j;
-            let (p, (d, m)) = (x[i], spread(i));
+            let (p, (d, m)) = (x[i], moved(i));
             acc = (min3(acc.0, p), max3(acc.1, p), max1(acc.2, d));
             most = max1(most, m);
             // A stretch ends on the vertex the next one starts with.
