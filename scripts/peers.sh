@@ -1,21 +1,22 @@
 #!/usr/bin/env bash
 # tela against its peers on this machine's CPU, in one run:
 #
-#   bash scripts/peers.sh [OUT_DIR] [SIZES] [THREADS]
+#   bash scripts/peers.sh [OUT_DIR] [SIZES] [THREADS] [ROUNDS]
 #
 # Builds tela in release, installs Taichi and Warp (scripts/peers/requirements.txt)
 # into a virtualenv at .venv-peers (or $TELA_PEERS_VENV; skipped when the pins are
 # installed), checks each peer's 32 x 32 run against tela's f64 run, then times
 # `tela bench` and both peers on paper-static at SIZES x SIZES (default
 # 32,128,512) and writes OUT_DIR/peers-<host>-<time>.json (default OUT_DIR:
-# bench-out). THREADS (default 2) goes to tela and Taichi; Warp's CPU device
-# runs one thread.
+# bench-out), ROUNDS times over (default 3), interleaved. THREADS (default 2)
+# goes to tela and Taichi; Warp's CPU device runs one thread.
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
 OUT_DIR="${1:-bench-out}"
 SIZES="${2:-32,128,512}"
 THREADS="${3:-2}"
+ROUNDS="${4:-3}"
 VENV="${TELA_PEERS_VENV:-.venv-peers}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-target}"
 
@@ -41,5 +42,5 @@ cargo build --release -p tela-cli
 mkdir -p "$OUT_DIR"
 OUT="$OUT_DIR/peers-$(hostname -s 2>/dev/null || echo host)-$(date +%Y%m%dT%H%M%S).json"
 "$VENV/bin/python" scripts/peers/bench_peers.py --tela "$CARGO_TARGET_DIR/release/tela" --sizes "$SIZES" \
-    --threads "$THREADS" --json "$OUT"
+    --threads "$THREADS" --rounds "$ROUNDS" --json "$OUT"
 echo "peers: results in $OUT"

@@ -3,9 +3,9 @@ in one run on one machine, and checks each peer against tela's f64 run.
 
     python scripts/peers/bench_peers.py --tela target/release/tela --sizes 32,128,512 --threads 2 --json OUT.json
 
-Per size: `tela bench` (its dt, the stable one at large sizes, is used for the
-peers too), then each peer's median steps/s; the ratio is tela's over the
-best peer's. Before timing, each peer runs `--check-frames` frames of the
+Per round and size: `tela bench` (its dt, the stable one at large sizes, is
+used for the peers too), then each peer's median steps/s; the ratio is tela's
+over the best peer's, and the summary gives its median and least over rounds. Before timing, each peer runs `--check-frames` frames of the
 32 x 32 scene (into contact at the default) and its largest distance from
 tela's f64 positions is reported: f32 rounding gives ~1e-4 m there, a wrong
 spring or contact centimetres.
@@ -65,6 +65,7 @@ def main():
     ap.add_argument("--seconds", type=float, default=0.3)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--peers", default="taichi,warp")
+    ap.add_argument("--rounds", type=int, default=3, help="times to repeat the timings, interleaved")
     ap.add_argument("--check-frames", type=int, default=150, help="frames of the 32 x 32 check (0: none)")
     ap.add_argument("--json")
     a = ap.parse_args()
@@ -81,19 +82,28 @@ def main():
             report["checks"][peer] = {"frames": a.check_frames, "max_distance_m": gap}
             print(f"check {peer}: {a.check_frames} frames of 32 x 32, max distance from tela f64 {gap:.3e} m")
 
+    # Rounds interleave tela and the peers, so that a shared machine's swings
+    # reach all of them alike; each round's ratio is of figures taken minutes apart.
+    for r in range(a.rounds):
+        for n in sizes:
+            t = tela_bench(a.tela, n, a.threads, a.seconds, a.runs)
+            row = {"round": r + 1, "n": n, "dt_s": t["dt_s"],
+                   "tela": {"steps_per_s": t["steps_per_s"], "min": t["steps_per_s_min"],
+                            "max": t["steps_per_s_max"], "simd": t.get("simd"), "threads": t["threads"]}}
+            line = f"round {r + 1}: {n:>4} x {n:<4} tela {t['steps_per_s']:>9.0f}"
+            for peer in peers:
+                row[peer] = run_child(a, peer, "time", n, t["dt_s"])
+                line += f"  {peer} {row[peer]['steps_per_s']:>9.0f}"
+            best = max(peers, key=lambda p: row[p]["steps_per_s"])
+            row["best_peer"] = best
+            row["ratio"] = t["steps_per_s"] / row[best]["steps_per_s"]
+            print(f"{line}  tela / best peer ({best}) {row['ratio']:.2f}x")
+            report["sizes"].append(row)
     for n in sizes:
-        t = tela_bench(a.tela, n, a.threads, a.seconds, a.runs)
-        row = {"n": n, "dt_s": t["dt_s"], "tela": {"steps_per_s": t["steps_per_s"], "min": t["steps_per_s_min"],
-               "max": t["steps_per_s_max"], "simd": t.get("simd"), "threads": t["threads"]}}
-        line = f"{n:>4} x {n:<4} tela {t['steps_per_s']:>9.0f}"
-        for peer in peers:
-            row[peer] = run_child(a, peer, "time", n, t["dt_s"])
-            line += f"  {peer} {row[peer]['steps_per_s']:>9.0f}"
-        best = max(peers, key=lambda p: row[p]["steps_per_s"])
-        row["best_peer"] = best
-        row["ratio"] = t["steps_per_s"] / row[best]["steps_per_s"]
-        print(f"{line}  tela / best peer ({best}) {row['ratio']:.2f}x")
-        report["sizes"].append(row)
+        ratios = sorted(row["ratio"] for row in report["sizes"] if row["n"] == n)
+        report.setdefault("summary", []).append({"n": n, "ratio_min": ratios[0], "ratio_median": ratios[len(ratios) // 2]})
+        print(f"{n:>4} x {n:<4} tela / best peer over {len(ratios)} rounds: median {ratios[len(ratios) // 2]:.2f}x, "
+              f"least {ratios[0]:.2f}x")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(report, f, indent=2)
