@@ -290,6 +290,8 @@ fn max1(a: f64, b: f64) -> f64 {
 /// the step: then the box holds where it started too), and the largest
 /// motion bound. `moved(i)` gives vertex `i`'s (spread, motion bound); it is
 /// called once per vertex, in order.
+// Indexed: the iterator form of the stretch loop ran 18 % more instructions.
+#[allow(clippy::needless_range_loop)]
 fn row_boxes(
     x: &[DVec3],
     nx: usize,
@@ -304,29 +306,30 @@ fn row_boxes(
         });
         return;
     }
-    let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY), 0.0);
     // Padded by the rounding of the spread (relative, a few ulps) and of the
     // subtraction (of the coordinates' size), so that the box holds the true
     // start positions, not only rounded ones.
-    let grown = |(lo, hi, g): (DVec3, DVec3, f64)| {
+    let grown = |lo: DVec3, hi: DVec3, g: f64| {
         let pad = DVec3::splat(g * (1.0 + 8.0 * f64::EPSILON)) + lo.abs().max(hi.abs()) * (4.0 * f64::EPSILON);
         (lo - pad, hi + pad)
     };
     for r in 0..rows {
-        let (mut acc, mut most) = (empty, 0.0);
-        let mut c = 0;
-        for j in 0..nx {
-            let i = r * nx + j;
-            let (p, (d, m)) = (x[i], moved(i));
-            acc = (min3(acc.0, p), max3(acc.1, p), max1(acc.2, d));
-            most = max1(most, m);
-            // A stretch ends on the vertex the next one starts with.
-            if j > 0 && (j % TILE == 0 || j == nx - 1) {
-                out[r * cols + c] = grown(acc);
-                out_motion[r * cols + c] = most;
-                c += 1;
-                (acc, most) = ((p, p, d), m);
+        let i0 = r * nx;
+        // Stretch `c` holds vertices `TILE c..=TILE (c + 1)` (the last one
+        // ends at the row's end): each one starts on the vertex the one
+        // before ended with.
+        let (d, m) = moved(i0);
+        let mut first = (x[i0], d, m);
+        for c in 0..cols {
+            let (p, d, m) = first;
+            let (mut lo, mut hi, mut g, mut most) = (p, p, d, m);
+            for i in i0 + c * TILE + 1..=i0 + ((c + 1) * TILE).min(nx - 1) {
+                let (p, (d, m)) = (x[i], moved(i));
+                (lo, hi, g, most) = (min3(lo, p), max3(hi, p), max1(g, d), max1(most, m));
+                first = (p, d, m);
             }
+            out[r * cols + c] = grown(lo, hi, g);
+            out_motion[r * cols + c] = most;
         }
     }
 }
@@ -1139,6 +1142,38 @@ mod tests {
         s.cloth.ny = 2;
         s.cloth.origin_m = [-0.5, 0.0, -0.5];
         Fabric::from_scene(&s)
+    }
+
+    #[test]
+    fn tile_boxes_hold_every_start_and_end_position() {
+        // Row lengths with and without a short last stretch (nx - 1 a
+        // multiple of TILE or not), a single row of cells, scattered motion.
+        for (nx, ny) in [(2, 2), (5, 3), (9, 9), (10, 7), (32, 32), (33, 6)] {
+            let mut s = Scene::load("paper-static").unwrap();
+            (s.cloth.nx, s.cloth.ny) = (nx, ny);
+            let f = Fabric::from_scene(&s);
+            let mut pass = FacePass::new(&f);
+            let wobble = |i: usize, k: f64| {
+                let t = (i as f64 * 0.7 + k).sin();
+                DVec3::new(t * 0.03, (t * 3.1).cos() * 0.02, (i % 7) as f64 * 1e-3 * k)
+            };
+            let x0: Vec<DVec3> =
+                f.rest_positions.iter().enumerate().map(|(i, p)| DVec3::from(*p) + wobble(i, 1.0)).collect();
+            for step in 0..3 {
+                let x: Vec<DVec3> = x0.iter().enumerate().map(|(i, p)| *p + wobble(i, 2.0 + step as f64)).collect();
+                pass.begin_step(Some(&x0), &x);
+                for (t, &(lo, hi)) in pass.tiles.iter().zip(&pass.boxes) {
+                    for &v in &t.vertices {
+                        for p in [x[v as usize], x0[v as usize]] {
+                            assert!(
+                                p.cmpge(lo).all() && p.cmple(hi).all(),
+                                "{nx} x {ny}: vertex {v} at {p} outside its tile's box"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
