@@ -1147,7 +1147,7 @@ mod tests {
     #[test]
     fn tile_boxes_hold_every_start_and_end_position() {
         // Row lengths with and without a short last stretch (nx - 1 a
-        // multiple of TILE or not), a single row of cells, scattered motion.
+        // multiple of TILE or not), a single cell, scattered motion.
         for (nx, ny) in [(2, 2), (5, 3), (9, 9), (10, 7), (32, 32), (33, 6)] {
             let mut s = Scene::load("paper-static").unwrap();
             (s.cloth.nx, s.cloth.ny) = (nx, ny);
