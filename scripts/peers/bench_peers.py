@@ -5,10 +5,11 @@ in one run on one machine, and checks each peer against tela's f64 run.
 
 Per round and size: `tela bench` (its dt, the stable one at large sizes, is
 used for the peers too), then each peer's median steps/s; the ratio is tela's
-over the best peer's, and the summary gives its median and least over rounds. Before timing, each peer runs `--check-frames` frames of the
-32 x 32 scene (into contact at the default) and its largest distance from
-tela's f64 positions is reported: f32 rounding gives ~1e-4 m there, a wrong
-spring or contact centimetres.
+over the best peer's, and the summary gives its median and least over rounds.
+Before timing, each peer runs `--check-frames` frames of the 32 x 32 scene
+(into contact at the default) and its largest distance from tela's f64
+positions is reported: f32 rounding gives ~1e-4 m there, a wrong spring or
+contact centimetres.
 """
 
 import argparse
@@ -21,8 +22,6 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cloth as workload  # noqa: E402
-
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def cpu_model():
@@ -59,7 +58,7 @@ def make(peer, cloth, threads):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--tela", default=os.path.join(ROOT, "target", "release", "tela"))
+    ap.add_argument("--tela", default=os.path.join(workload.ROOT, "target", "release", "tela"))
     ap.add_argument("--sizes", default="32,128,512")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seconds", type=float, default=0.3)
@@ -75,7 +74,7 @@ def main():
     print(f"cpu: {report['cpu']}, threads {a.threads}")
 
     if a.check_frames > 0:
-        base = workload.load(ROOT, 32)
+        base = workload.load(32)
         for peer in peers:
             # Each peer in its own process: Taichi and Warp each hold a runtime per process.
             gap = run_child(a, peer, "check", 32, base.dt)
@@ -118,17 +117,16 @@ def run_child(a, peer, what, n, dt):
 
 
 def child(peer, what, n, dt, threads, seconds, runs, frames, tela):
-    cloth = workload.load(ROOT, n, dt)
+    cloth = workload.load(n, dt)
     sim = make(peer, cloth, threads)
     if what == "check":
-        steps_per_frame = 400
 
         def run(steps):
             sim.step(steps)
             sim.sync()
             return sim.positions()
 
-        return workload.reference_gap(tela, run, n, frames, steps_per_frame, dt)
+        return workload.reference_gap(tela, run, cloth, frames)
     return workload.time_steps(sim.step, sim.sync, seconds, runs)
 
 

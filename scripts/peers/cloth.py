@@ -13,12 +13,18 @@ same physics.
 import json
 import math
 import os
+import re
 import subprocess
 import tempfile
+import time
 import tomllib
 from dataclasses import dataclass
 
 import numpy as np
+
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCENE = os.path.join(ROOT, "scenes", "paper-static.toml")
 
 
 @dataclass
@@ -26,6 +32,7 @@ class Cloth:
     nx: int
     ny: int
     dt: float
+    steps_per_frame: int
     gravity: tuple
     # (di, dj, rest, k, c) for every family, in tela's order.
     families: list
@@ -50,13 +57,21 @@ class Cloth:
         return out
 
 
-def scene_path(root):
-    return os.path.join(root, "scenes", "paper-static.toml")
+def scene_text(n, dt=None):
+    """paper-static's file at n x n (and `dt`, if given), for `tela`: the
+    scene's own lines rewritten, each found exactly once."""
+    with open(SCENE) as f:
+        text = f.read()
+    for key, val in (("nx", n), ("ny", n), ("dt_s", None if dt is None else repr(dt))):
+        if val is not None:
+            text, found = re.subn(rf"^{key} = .*$", f"{key} = {val}", text, count=1, flags=re.M)
+            assert found == 1, f"no `{key} = ` line in {SCENE}"
+    return text
 
 
-def load(root, n, dt=None):
+def load(n, dt=None):
     """paper-static at n x n; `dt` replaces the scene's (tela bench's stable dt)."""
-    with open(scene_path(root), "rb") as f:
+    with open(SCENE, "rb") as f:
         s = tomllib.load(f)
     c = s["cloth"]
     nx = ny = n
@@ -94,6 +109,7 @@ def load(root, n, dt=None):
         nx=nx,
         ny=ny,
         dt=dt if dt is not None else s["solver"]["dt_s"],
+        steps_per_frame=s["solver"]["substeps"],
         gravity=tuple(s["solver"]["gravity_m_s2"]),
         families=fams,
         positions=pos,
@@ -104,19 +120,12 @@ def load(root, n, dt=None):
     )
 
 
-def tela_positions(tela, n, frames, steps_per_frame, dt):
+def tela_positions(tela, n, frames, dt):
     """tela's f64 positions after `frames` frames of paper-static at n x n."""
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    with open(scene_path(root)) as f:
-        text = f.read()
-    for key, val in (("nx", n), ("ny", n)):
-        text = text.replace(f"\n{key} = 32\n", f"\n{key} = {val}\n", 1)
-    text = text.replace("\ndt_s = 5e-6\n", f"\ndt_s = {dt!r}\n", 1)
-    text = text.replace("\nsubsteps = 400\n", f"\nsubsteps = {steps_per_frame}\n", 1)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "scene.toml")
         with open(path, "w") as f:
-            f.write(text)
+            f.write(scene_text(n, dt))
         out = os.path.join(tmp, "out")
         cmd = [tela, "run", path, "--frames", str(frames), "--precision", "f64", "--out", out, "--force"]
         subprocess.run(cmd, check=True, capture_output=True)
@@ -127,22 +136,20 @@ def tela_positions(tela, n, frames, steps_per_frame, dt):
             for line in f:
                 if line.startswith("v "):
                     verts.append([float(x) for x in line.split()[1:4]])
-    assert run["scene"]["cloth"]["nx"] == n, "the scene file changed: update tela_positions"
+    assert run["scene"]["cloth"]["nx"] == n and run["scene"]["solver"]["dt_s"] == dt, "tela ran another scene"
     return np.array(verts)
 
 
-def reference_gap(tela, peer_run, n, frames, steps_per_frame, dt):
+def reference_gap(tela, peer_run, cloth, frames):
     """Largest distance (m) between a peer's positions and tela's f64 run."""
-    ref = tela_positions(tela, n, frames, steps_per_frame, dt)
-    got = peer_run(frames * steps_per_frame)
+    ref = tela_positions(tela, cloth.nx, frames, cloth.dt)
+    got = peer_run(frames * cloth.steps_per_frame)
     return float(np.max(np.linalg.norm(got - ref, axis=1)))
 
 
 def time_steps(step, sync, seconds, runs):
     """Median steps/s of `runs` timed runs, each of as many steps as fill
     `seconds` (sized by a probe); `step(k)` runs k steps, `sync()` waits."""
-    import time
-
     step(20)  # compile and warm up
     sync()
     t = time.perf_counter()

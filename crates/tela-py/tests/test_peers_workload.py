@@ -30,15 +30,14 @@ def springs_of(c):
 
 @pytest.mark.parametrize("n", [32, 48])
 def test_the_peers_cloth_is_telas(tela_bin, tmp_path, n):
-    text = (ROOT / "scenes" / "paper-static.toml").read_text()
-    text = text.replace("\nnx = 32\n", f"\nnx = {n}\n").replace("\nny = 32\n", f"\nny = {n}\n")
     path = tmp_path / "scene.toml"
-    path.write_text(text)
+    path.write_text(workload.scene_text(n))
     info = json.loads(subprocess.run([str(tela_bin), "info", str(path)], check=True, capture_output=True).stdout)
-    c = workload.load(ROOT, n)
+    c = workload.load(n)
 
     assert (c.nx, c.ny) == (info["nx"], info["ny"])
     assert c.dt == info["dt_s"]
+    assert c.steps_per_frame * c.dt == pytest.approx(info["frame_time_s"], rel=1e-12)
     assert springs_of(c) == info["springs"]["total"]
     assert int((c.inv_mass == 0).sum()) == info["pinned"]
     assert np.all(c.inv_mass[c.inv_mass > 0] == 1.0 / info["point_mass_kg"])
