@@ -125,6 +125,37 @@ fn rk4s_wavefront_gives_the_bits_of_four_sweeps() {
     }
 }
 
+#[test]
+fn face_corrections_leave_the_stage_input_a_full_reload_gives() {
+    // After a step whose face pass moved points, RK4 reloads its stage input
+    // (and the wavefront's high parts) for those points alone. A run that
+    // writes its state back after every step, which reloads all of them,
+    // must give the same bits: with and without the wavefront (128 x 128 and
+    // 32 x 32), one step a frame, faces pushed out (no radius offset).
+    for (n, frames) in [(32, 600), (128, 260)] {
+        let mut s = scene("paper-moving", Integrator::Rk4);
+        (s.cloth.nx, s.cloth.ny) = (n, n);
+        (s.solver.substeps, s.collision.faces, s.collision.radius_offset) = (1, true, false);
+        s.cloth.origin_m[1] = 0.8;
+        s.validate().expect("valid");
+        for precision in [Precision::F32, Precision::F64] {
+            let mut a = Simulation::cpu(&s, precision);
+            let mut b = Simulation::cpu(&s, precision);
+            let mut deepest: f64 = 0.0;
+            for frame in 0..frames {
+                let (pa, ..) = continue_run(&mut a, 1);
+                let (pb, ..) = continue_run(&mut b, 1);
+                let state = b.state().expect("state");
+                b.set_state(&state).expect("set_state");
+                assert!(pa == pb, "{n} x {n}, {}: frame {frame} differs from the reloaded run", precision.name());
+                deepest = deepest.max(b.metrics().expect("metrics").max_face_depth_m);
+            }
+            assert!(in_contact(&mut a), "{n} x {n}: the cloth reaches the sphere");
+            assert!(deepest <= 1e-6, "{n} x {n}: faces stayed out ({deepest} m)");
+        }
+    }
+}
+
 fn same_bits_on_1_2_4_threads(s: &Scene, frames: u64) {
     for precision in [Precision::F32, Precision::F64] {
         let states: Vec<tela::State> = [1, 2, 4]

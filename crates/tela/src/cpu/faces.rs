@@ -28,7 +28,7 @@ pub struct FaceState {
     /// frame the next step starts there, so `before_step` takes it instead of
     /// reading the state again.
     x_is_state: bool,
-    /// The vertices this step's passes wrote to the state.
+    /// The vertices the last step's passes wrote to the state (some twice).
     written: Vec<u32>,
 }
 
@@ -77,6 +77,11 @@ impl FaceState {
         }
     }
 
+    /// The points the last [`FaceState::after_step`] wrote to the state.
+    pub fn written(&self) -> &[u32] {
+        &self.written
+    }
+
     /// Before a frame: the state may have been written since the last step.
     pub fn begin_frame(&mut self) {
         self.x_is_state = false;
@@ -96,13 +101,15 @@ impl FaceState {
 
     /// After a step: the face pass of every collider with faces on, in order,
     /// then every collider's face depth. Returns whether a point moved (the
-    /// caller then reloads its stage input from the state).
+    /// caller then reloads its stage input from the state, for the
+    /// [`FaceState::written`] points at least).
     pub fn after_step<T: Real>(
         &mut self,
         pos: &mut Compensated<T>,
         vel: &mut Compensated<T>,
         colliders: &[StepCollider],
     ) -> bool {
+        self.written.clear();
         let faces = colliders.iter().any(|c| c.frame.contact.faces);
         if !faces && !self.track {
             return false;
@@ -139,7 +146,6 @@ impl FaceState {
         for &i in &self.written {
             self.x[i as usize] = read_one(pos, i as usize);
         }
-        self.written.clear();
         self.x_is_state = true;
         changed
     }

@@ -672,6 +672,29 @@ impl<T: Real> CpuBackend<T> {
     }
 }
 
+/// [`CpuBackend::load_state_stage`] for the points in `written` alone, and
+/// `hi0` for them if it is fresh. After an RK4 step the stage input (and a
+/// fresh `hi0`) already hold the state everywhere: a run resumed from a
+/// checkpoint, which reloads all of it, is the same run bit for bit.
+fn reload_points<T: Real>(
+    stage: &mut StageBuffers<T>,
+    mut hi0: Option<&mut Soa<T>>,
+    pos: &Compensated<T>,
+    vel: &Compensated<T>,
+    written: &[u32],
+) {
+    for &i in written {
+        let i = i as usize;
+        for d in 0..3 {
+            stage.lo.c[d][i] = pos.lo.c[d][i];
+            stage.v.c[d][i] = vel.hi.c[d][i] + vel.lo.c[d][i];
+            if let Some(h) = hi0.as_deref_mut() {
+                h.c[d][i] = pos.hi.c[d][i];
+            }
+        }
+    }
+}
+
 fn soa_rows<T: Real>(s: &Soa<T>) -> Vec<[f64; 3]> {
     (0..s.c[0].len()).map(|p| std::array::from_fn(|d| s.c[d][p].f64())).collect()
 }
@@ -715,7 +738,12 @@ impl<T: Real> Backend for CpuBackend<T> {
                 self.step();
                 if let (Some(f), false) = (&mut self.faces, colliders.is_empty()) {
                     if f.after_step(&mut self.pos, &mut self.vel, &self.step_colliders) {
-                        self.load_state_stage();
+                        if self.scene.solver.integrator == Integrator::Rk4 {
+                            let hi0 = self.hi0_fresh.then_some(&mut self.hi0);
+                            reload_points(&mut self.stage[self.cur], hi0, &self.pos, &self.vel, f.written());
+                        } else {
+                            self.load_state_stage();
+                        }
                     }
                 }
             }
