@@ -285,27 +285,27 @@ fn max1(a: f64, b: f64) -> f64 {
     }
 }
 
+/// What a step's sweep works out per vertex besides the boxes: nothing, the
+/// spread alone (`x0`), or with certificates in a chain of steps also the
+/// motion bound (`l1(x0 - after) + spread`, into `motion`), taking `x` as
+/// the new `after`.
+enum Sweep<'a> {
+    Still,
+    Spread { x0: &'a [DVec3] },
+    Chain { x0: &'a [DVec3], after: &'a mut [DVec3], motion: &'a mut [f64] },
+}
+
 /// Per vertex row stretch of each tile column: the box of `x` grown by the
 /// largest spread of its vertices (how far, in the 1-norm, a vertex moved in
 /// the step: then the box holds where it started too), and the largest
-/// motion bound. `moved(i)` gives vertex `i`'s (spread, motion bound); it is
-/// called once per vertex, in order.
-// Indexed: the iterator form of the stretch loop ran 18 % more instructions.
-#[allow(clippy::needless_range_loop)]
+/// motion bound (infinite without). `spread` is scratch of a row's length.
 fn row_boxes(
     x: &[DVec3],
-    nx: usize,
-    rows: usize,
-    cols: usize,
+    (nx, rows, cols): (usize, usize, usize),
     (out, out_motion): (&mut [(DVec3, DVec3)], &mut [f64]),
-    mut moved: impl FnMut(usize) -> (f64, f64),
+    mut sweep: Sweep,
+    spread: &mut [f64],
 ) {
-    if cols == 0 {
-        (0..x.len()).for_each(|i| {
-            moved(i);
-        });
-        return;
-    }
     // Padded by the rounding of the spread (relative, a few ulps) and of the
     // subtraction (of the coordinates' size), so that the box holds the true
     // start positions, not only rounded ones.
@@ -313,20 +313,44 @@ fn row_boxes(
         let pad = DVec3::splat(g * (1.0 + 8.0 * f64::EPSILON)) + lo.abs().max(hi.abs()) * (4.0 * f64::EPSILON);
         (lo - pad, hi + pad)
     };
+    let spread = &mut spread[..nx];
     for r in 0..rows {
-        let i0 = r * nx;
-        // Stretch `c` holds vertices `TILE c..=TILE (c + 1)` (the last one
-        // ends at the row's end): each one starts on the vertex the one
-        // before ended with.
-        let (d, m) = moved(i0);
-        let mut first = (x[i0], d, m);
+        let row = r * nx..(r + 1) * nx;
+        let xr = &x[row.clone()];
+        // Per vertex first, over slices of the row (no bounds checks).
+        let mo: Option<&[f64]> = match &mut sweep {
+            Sweep::Still => {
+                spread.fill(0.0);
+                None
+            }
+            Sweep::Spread { x0 } => {
+                for ((s, &p), &q) in spread.iter_mut().zip(xr).zip(&x0[row.clone()]) {
+                    *s = l1(p - q);
+                }
+                None
+            }
+            Sweep::Chain { x0, after, motion } => {
+                let (ar, mr) = (&mut after[row.clone()], &mut motion[row.clone()]);
+                for ((((s, m), a), &p), &q) in spread.iter_mut().zip(mr.iter_mut()).zip(ar).zip(xr).zip(&x0[row]) {
+                    *s = l1(p - q);
+                    *m = l1(q - *a) + *s;
+                    *a = p;
+                }
+                Some(&mr[..])
+            }
+        };
+        // Stretch `c` holds vertices `TILE c..=TILE (c + 1)` of the row (the
+        // last one ends at the row's end).
         for c in 0..cols {
-            let (p, d, m) = first;
-            let (mut lo, mut hi, mut g, mut most) = (p, p, d, m);
-            for i in i0 + c * TILE + 1..=i0 + ((c + 1) * TILE).min(nx - 1) {
-                let (p, (d, m)) = (x[i], moved(i));
-                (lo, hi, g, most) = (min3(lo, p), max3(hi, p), max1(g, d), max1(most, m));
-                first = (p, d, m);
+            let (a, e) = (c * TILE, ((c + 1) * TILE).min(nx - 1));
+            let (mut lo, mut hi, mut g) = (xr[a], xr[a], spread[a]);
+            let mut most = mo.map_or(f64::INFINITY, |m| m[a]);
+            for i in a + 1..e + 1 {
+                let p = xr[i];
+                (lo, hi, g) = (min3(lo, p), max3(hi, p), max1(g, spread[i]));
+                if let Some(m) = mo {
+                    most = max1(most, m[i]);
+                }
             }
             out[r * cols + c] = grown(lo, hi, g);
             out_motion[r * cols + c] = most;
@@ -405,6 +429,8 @@ pub struct FacePass {
     after: Vec<DVec3>,
     after_step: u64,
     corrected: bool,
+    /// Scratch of a row's length for [`row_boxes`].
+    spread: Vec<f64>,
     /// Per vertex, how far (1-norm) this pass's corrections moved it so far;
     /// the vertices moved, in the order they first moved.
     nudge: Vec<f64>,
@@ -495,6 +521,7 @@ impl FacePass {
             round: 0,
             certs: Vec::new(),
             motion: vec![0.0; n],
+            spread: vec![0.0; nx],
             after: vec![DVec3::ZERO; n],
             after_step: 0,
             corrected: false,
@@ -526,29 +553,18 @@ impl FacePass {
         let rows = self.row_boxes.len().checked_div(cols).unwrap_or(0);
         let chain = self.certify && self.after_step + 1 == self.step;
         let boxes = (&mut self.row_boxes[..], &mut self.row_motion[..]);
-        // One sweep over the vertices: each one's motion bound (without
-        // certificates nothing reads them) and the row boxes.
-        match x0 {
-            Some(x0) if chain => {
-                let (motion, after) = (&mut self.motion[..], &mut self.after[..]);
-                row_boxes(x, nx, rows, cols, boxes, |i| {
-                    let (p, q) = (x[i], x0[i]);
-                    let spread = l1(p - q);
-                    let m = l1(q - after[i]) + spread;
-                    motion[i] = m;
-                    after[i] = p;
-                    (spread, m)
-                });
-            }
+        let sweep = match x0 {
+            Some(x0) if chain => Sweep::Chain { x0, after: &mut self.after, motion: &mut self.motion },
             Some(x0) => {
                 if self.certify {
                     self.after.copy_from_slice(x);
                     self.motion.fill(f64::INFINITY);
                 }
-                row_boxes(x, nx, rows, cols, boxes, |i| (l1(x[i] - x0[i]), f64::INFINITY));
+                Sweep::Spread { x0 }
             }
-            None => row_boxes(x, nx, rows, cols, boxes, |_| (0.0, f64::INFINITY)),
-        }
+            None => Sweep::Still,
+        };
+        row_boxes(x, (nx, rows, cols), boxes, sweep, &mut self.spread);
         self.after_step = if x0.is_some() && self.certify { self.step } else { 0 };
         if cols == 0 {
             return;
@@ -1014,11 +1030,23 @@ fn correction(
         (sdf[i].max(sdf[j]).max(sdf[k]), 0.0)
     };
     let margin = || CERT_MARGIN * (1.0 + t1.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max));
+    let n_samples = if first { face_samples(shape, max_disp) } else { 1 };
+    // With one sample step 2.3 decides, and its plane test rules out most of
+    // the triangles beside a contact: first (the cheaper one rules out only a
+    // triangle whose depth is <= 0).
+    let plane = |t1: &[DVec3; 3]| {
+        let clear = shape.triangle_clearance(t1[0], t1[1], t1[2]);
+        (clear > 0.0).then(|| (Correction::default(), (clear - margin()).max(0.0)))
+    };
+    if n_samples < 2 {
+        if let Some(out) = plane(&t1) {
+            return out;
+        }
+    }
     if let Some(reach) = out_of_reach(lo, &t1, first.then_some(&t0)) {
         return (Correction::default(), (lo - reach - margin()).max(0.0));
     }
     let motion = (t1[0] - t0[0] + t1[1] - t0[1] + t1[2] - t0[2]) / 3.0;
-    let n_samples = if first { face_samples(shape, max_disp) } else { 1 };
     let at = |t: f64| [0, 1, 2].map(|c| t0[c] + (t1[c] - t0[c]) * t);
     let deepest = |tri: &[DVec3; 3]| shape.triangle_deepest(tri[0], tri[1], tri[2]);
     if n_samples >= 2 && deepest(&t0).0 <= 0.0 {
@@ -1049,10 +1077,11 @@ fn correction(
         }
         return none;
     }
-    // Step 2.3; the cheaper test first (it rules out only a triangle whose depth is <= 0).
-    let clear = shape.triangle_clearance(t1[0], t1[1], t1[2]);
-    if clear > 0.0 {
-        return (Correction::default(), (clear - margin()).max(0.0));
+    // Step 2.3 (its plane test done above with one sample).
+    if n_samples >= 2 {
+        if let Some(out) = plane(&t1) {
+            return out;
+        }
     }
     let (d, b) = deepest(&t1);
     if d <= 0.0 {
