@@ -112,6 +112,7 @@
 use glam::DVec3;
 
 use crate::colliders::{contact_velocity, ColliderFrame, Pose, SKIN_M};
+use crate::cpu::SimdLevel;
 use crate::fabric::Fabric;
 use crate::shapes::Shape;
 
@@ -299,13 +300,8 @@ enum Sweep<'a> {
 /// largest spread of its vertices (how far, in the 1-norm, a vertex moved in
 /// the step: then the box holds where it started too), and the largest
 /// motion bound (infinite without). `spread` is scratch of a row's length.
-fn row_boxes(
-    x: &[DVec3],
-    (nx, rows, cols): (usize, usize, usize),
-    (out, out_motion): (&mut [(DVec3, DVec3)], &mut [f64]),
-    mut sweep: Sweep,
-    spread: &mut [f64],
-) {
+#[inline(always)]
+fn row_boxes(x: &[DVec3], (nx, rows, cols): Sizes, (out, out_motion): RowOut, mut sweep: Sweep, spread: &mut [f64]) {
     // Padded by the rounding of the spread (relative, a few ulps) and of the
     // subtraction (of the coordinates' size), so that the box holds the true
     // start positions, not only rounded ones.
@@ -355,6 +351,33 @@ fn row_boxes(
             out[r * cols + c] = grown(lo, hi, g);
             out_motion[r * cols + c] = most;
         }
+    }
+}
+
+type Sizes = (usize, usize, usize);
+type RowOut<'a> = (&'a mut [(DVec3, DVec3)], &'a mut [f64]);
+
+/// [`row_boxes`] compiled for a SIMD level (its per vertex streams run as
+/// wide as the level allows): the same operations in the same order, so the
+/// same bits at every level.
+fn row_boxes_at(simd: SimdLevel, x: &[DVec3], sizes: Sizes, out: RowOut, sweep: Sweep, spread: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2(x: &[DVec3], sizes: Sizes, out: RowOut, sweep: Sweep, spread: &mut [f64]) {
+        row_boxes(x, sizes, out, sweep, spread)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+    fn avx512(x: &[DVec3], sizes: Sizes, out: RowOut, sweep: Sweep, spread: &mut [f64]) {
+        row_boxes(x, sizes, out, sweep, spread)
+    }
+    match simd {
+        // SAFETY: a level is only set where `SimdLevel::available` detected its features.
+        #[cfg(target_arch = "x86_64")]
+        SimdLevel::Avx2 => unsafe { avx2(x, sizes, out, sweep, spread) },
+        #[cfg(target_arch = "x86_64")]
+        SimdLevel::Avx512 => unsafe { avx512(x, sizes, out, sweep, spread) },
+        _ => row_boxes(x, sizes, out, sweep, spread),
     }
 }
 
@@ -429,8 +452,9 @@ pub struct FacePass {
     after: Vec<DVec3>,
     after_step: u64,
     corrected: bool,
-    /// Scratch of a row's length for [`row_boxes`].
+    /// Scratch of a row's length for [`row_boxes`], and the SIMD level it runs at.
     spread: Vec<f64>,
+    simd: SimdLevel,
     /// Per vertex, how far (1-norm) this pass's corrections moved it so far;
     /// the vertices moved, in the order they first moved.
     nudge: Vec<f64>,
@@ -522,6 +546,7 @@ impl FacePass {
             certs: Vec::new(),
             motion: vec![0.0; n],
             spread: vec![0.0; nx],
+            simd: SimdLevel::Sse2,
             after: vec![DVec3::ZERO; n],
             after_step: 0,
             corrected: false,
@@ -564,7 +589,7 @@ impl FacePass {
             }
             None => Sweep::Still,
         };
-        row_boxes(x, (nx, rows, cols), boxes, sweep, &mut self.spread);
+        row_boxes_at(self.simd, x, (nx, rows, cols), boxes, sweep, &mut self.spread);
         self.after_step = if x0.is_some() && self.certify { self.step } else { 0 };
         if cols == 0 {
             return;
@@ -910,6 +935,15 @@ impl FacePass {
         }
     }
 
+    /// The SIMD level the per vertex sweep of a step runs at (default: the
+    /// baseline, SSE2 on x86-64), one that this CPU has
+    /// ([`SimdLevel::available`]); every level gives the same bits.
+    pub fn set_simd(&mut self, simd: SimdLevel) {
+        if simd.available() {
+            self.simd = simd;
+        }
+    }
+
     /// Whether to keep clearance certificates (default: yes); without, every
     /// candidate is tested, with the same result.
     pub fn set_certificates(&mut self, on: bool) {
@@ -950,7 +984,7 @@ impl FacePass {
             }
         }
         let (c, clear) = correction(shape, tri, first, &self.a, &self.p, &self.sdf, &self.disp, w);
-        if c.on {
+        if let Some(c) = c {
             self.corr[t as usize] = c;
             self.hits.push(t);
         }
@@ -1002,8 +1036,8 @@ fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> Option
     (lo * lo >= e2).then(|| e2.sqrt())
 }
 
-/// Step 2 for one triangle, and the clearance of `T1` it certifies (0 if none:
-/// see the module doc).
+/// Step 2 for one triangle: its correction, if any, and the clearance of `T1`
+/// it certifies (0 if none: see the module doc).
 #[allow(clippy::too_many_arguments)]
 fn correction(
     shape: &Shape,
@@ -1014,15 +1048,14 @@ fn correction(
     sdf: &[f64],
     disp: &[f64],
     w: &[f64],
-) -> (Correction, f64) {
-    let none = (Correction::default(), 0.0);
+) -> (Option<Correction>, f64) {
+    let none = (None, 0.0);
     let [i, j, k] = tri.map(|i| i as usize);
     let wt = [w[i], w[j], w[k]];
-    if wt == [0.0; 3] {
+    if wt[0] == 0.0 && wt[1] == 0.0 && wt[2] == 0.0 {
         return none;
     }
     let t1 = [p[i], p[j], p[k]];
-    let t0 = [a[i], a[j], a[k]];
     let (lo, max_disp) = if first {
         let m = [disp[i], disp[j], disp[k]];
         ((sdf[i] - m[0]).max(sdf[j] - m[1]).max(sdf[k] - m[2]), m[0].max(m[1]).max(m[2]))
@@ -1036,15 +1069,16 @@ fn correction(
     // triangle whose depth is <= 0).
     let plane = |t1: &[DVec3; 3]| {
         let clear = shape.triangle_clearance(t1[0], t1[1], t1[2]);
-        (clear > 0.0).then(|| (Correction::default(), (clear - margin()).max(0.0)))
+        (clear > 0.0).then(|| (None, (clear - margin()).max(0.0)))
     };
     if n_samples < 2 {
         if let Some(out) = plane(&t1) {
             return out;
         }
     }
+    let t0 = [a[i], a[j], a[k]];
     if let Some(reach) = out_of_reach(lo, &t1, first.then_some(&t0)) {
-        return (Correction::default(), (lo - reach - margin()).max(0.0));
+        return (None, (lo - reach - margin()).max(0.0));
     }
     let motion = (t1[0] - t0[0] + t1[1] - t0[1] + t1[2] - t0[2]) / 3.0;
     let at = |t: f64| [0, 1, 2].map(|c| t0[c] + (t1[c] - t0[c]) * t);
@@ -1085,20 +1119,20 @@ fn correction(
     }
     let (d, b) = deepest(&t1);
     if d <= 0.0 {
-        return (Correction::default(), (-d - margin()).max(0.0));
+        return (None, (-d - margin()).max(0.0));
     }
     let y = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
     (push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion)), 0.0)
 }
 
 /// Step 2.4: PBD point-triangle weights.
-fn push(d: f64, b: [f64; 3], w: [f64; 3], n: DVec3) -> Correction {
+fn push(d: f64, b: [f64; 3], w: [f64; 3], n: DVec3) -> Option<Correction> {
     let denom = w[0] * b[0] * b[0] + w[1] * b[1] * b[1] + w[2] * b[2] * b[2];
     if d <= 0.0 || denom <= 0.0 {
-        return Correction::default();
+        return None;
     }
     let s = d / denom;
-    Correction { on: true, delta: [0, 1, 2].map(|c| n * (w[c] * b[c] * s)), normal: n }
+    Some(Correction { on: true, delta: [0, 1, 2].map(|c| n * (w[c] * b[c] * s)), normal: n })
 }
 
 /// Step 2.1's normal at `y`, with the triangle's own where the shape's is undefined.

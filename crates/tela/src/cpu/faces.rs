@@ -6,6 +6,7 @@
 use glam::DVec3;
 
 use super::contact::StepCollider;
+use super::simd::SimdLevel;
 use super::soa::Compensated;
 use crate::fabric::Fabric;
 use crate::faces::FacePass;
@@ -59,11 +60,13 @@ fn write<T: Real>(c: &mut Compensated<T>, i: usize, x: DVec3) {
 }
 
 impl FaceState {
-    /// `track`: compute `swept`; `certificates`: let the pass keep them (`crate::faces`).
-    pub fn new(fabric: &Fabric, track: bool, certificates: bool) -> Self {
+    /// `track`: compute `swept`; `certificates`: let the pass keep them
+    /// (`crate::faces`); `simd`: the level its per vertex sweep runs at.
+    pub fn new(fabric: &Fabric, track: bool, certificates: bool, simd: SimdLevel) -> Self {
         let n = fabric.points();
         let mut pass = FacePass::new(fabric);
         pass.set_certificates(certificates);
+        pass.set_simd(simd);
         Self {
             pass,
             x0: vec![DVec3::ZERO; n],

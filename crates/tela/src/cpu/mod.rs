@@ -720,7 +720,7 @@ impl<T: Real> Backend for CpuBackend<T> {
         let pool = self.pool.clone();
         let need = self.swept_faces || colliders.iter().any(|c| c.contact.faces);
         if need && !colliders.is_empty() && self.faces.is_none() {
-            let state = faces::FaceState::new(&self.fabric, self.swept_faces, self.face_certificates);
+            let state = faces::FaceState::new(&self.fabric, self.swept_faces, self.face_certificates, self.simd);
             self.faces = Some(Box::new(state));
         }
         if let Some(f) = &mut self.faces {
