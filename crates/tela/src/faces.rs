@@ -596,15 +596,19 @@ impl FacePass {
         }
         let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         // Min and max are exact: the same boxes as vertex by vertex.
-        for (k, (b, m)) in self.boxes.iter_mut().zip(&mut self.tile_motion).enumerate() {
-            let (tr, c) = (k / cols, k % cols);
-            let r1 = ((tr + 1) * TILE).min(rows - 1);
-            let (mut lo, mut hi, mut most) = (empty.0, empty.1, 0.0);
-            for s in (tr * TILE..=r1).map(|r| r * cols + c) {
-                let (l, h) = self.row_boxes[s];
-                (lo, hi, most) = (min3(lo, l), max3(hi, h), max1(most, self.row_motion[s]));
+        let tile_rows = self.boxes.chunks_mut(cols).zip(self.tile_motion.chunks_mut(cols));
+        for (tr, (boxes, motion)) in tile_rows.enumerate() {
+            // Vertex rows `TILE tr..=TILE (tr + 1)` (the last tile row ends at the cloth's edge).
+            let first = tr * TILE * cols;
+            let span = first..(((tr + 1) * TILE).min(rows - 1) + 1) * cols;
+            let (row_boxes, row_motion) = (&self.row_boxes[span.clone()], &self.row_motion[span]);
+            for (c, (b, m)) in boxes.iter_mut().zip(motion).enumerate() {
+                let (mut lo, mut hi, mut most) = (empty.0, empty.1, 0.0);
+                for (&(l, h), &rm) in row_boxes[c..].iter().step_by(cols).zip(row_motion[c..].iter().step_by(cols)) {
+                    (lo, hi, most) = (min3(lo, l), max3(hi, h), max1(most, rm));
+                }
+                (*b, *m) = ((lo, hi), most);
             }
-            (*b, *m) = ((lo, hi), most);
         }
     }
 
