@@ -940,8 +940,8 @@ impl FacePass {
     }
 
     /// The SIMD level the per vertex sweep of a step runs at (default: the
-    /// baseline, SSE2 on x86-64), one that this CPU has
-    /// ([`SimdLevel::available`]); every level gives the same bits.
+    /// baseline build), if this CPU has it ([`SimdLevel::available`]); every
+    /// level gives the same bits.
     pub fn set_simd(&mut self, simd: SimdLevel) {
         if simd.available() {
             self.simd = simd;
