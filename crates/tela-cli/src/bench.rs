@@ -11,6 +11,12 @@
 //! same run, and the difference is reported as the cost of one collider for
 //! one point in one step (`--after-frames` first simulates into contact).
 //!
+//! With `--faces-cost`, the scene (or each size) is timed with face-aware
+//! contact off and on for every collider, a run of each in turn, and the step
+//! time with faces over that without is reported per round: on a shared
+//! machine whose speed drifts, the two runs of a round see about the same
+//! load, so their ratio holds where steps/s of separate runs do not.
+//!
 //! On the CPU it names the CPU model and the SIMD level (`--simd` forces a
 //! lower one), and gives the spring kernel's flop rate as a fraction of the
 //! level's measured FMA bound (crate::peak) on the solver's threads.
@@ -51,6 +57,8 @@ pub struct BenchResult {
     pub scene: String,
     /// Colliders in the scene.
     pub colliders: usize,
+    /// Whether a collider has face-aware contact on.
+    pub faces: bool,
     /// Frames simulated before timing.
     pub after_frames: u64,
     /// The CPU model (CPU backend only).
@@ -110,6 +118,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     }
     let mut results = Vec::new();
     let mut bounds: Vec<FmaBound> = Vec::new();
+    let mut faces = Vec::new();
     println!(
         "{:>14} {:>8} {:>7} {:>13} {:>20} {:>10} {:>17} {:>9}",
         "scene", "backend", "threads", "steps/s", "(min..max)", "sim s/s", "particle-steps/s", "springs/s"
@@ -158,6 +167,11 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         }
         scene.solver.integrator = args.integrator;
         let scene = Scene::parse(&scene.to_toml(), name, &scene.name)?;
+        if args.faces_cost {
+            let (off, on, ratios) = time_faces(&scene, &args, None, make)?;
+            faces.push(report_faces(&mut add, scene.name.clone(), off, on, ratios));
+            return finish(&args, results, bounds, faces);
+        }
         let with = time_scene(&scene, &args, None, make)?;
         let count = with.colliders;
         let (points, rate) = (scene.points() as f64, with.steps_per_s);
@@ -182,15 +196,55 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
             if let Some(note) = &note {
                 println!("  note: {note}");
             }
-            add(format!("{n} x {n}"), time_scene(&scene, &args, note, make)?);
+            if args.faces_cost {
+                let (off, on, ratios) = time_faces(&scene, &args, note, make)?;
+                faces.push(report_faces(&mut add, format!("{n} x {n}"), off, on, ratios));
+            } else {
+                add(format!("{n} x {n}"), time_scene(&scene, &args, note, make)?);
+            }
         }
     }
+    finish(&args, results, bounds, faces)
+}
+
+/// Prints the two results of `--faces-cost` and the ratios; returns their summary.
+fn report_faces(
+    add: &mut impl FnMut(String, BenchResult),
+    label: String,
+    off: BenchResult,
+    on: BenchResult,
+    ratios: Vec<f64>,
+) -> FacesCost {
+    let (rate_off, rate_on) = (off.steps_per_s, on.steps_per_s);
+    add(format!("{label} points"), off);
+    add(format!("{label} faces"), on);
+    let cost = FacesCost::new(label, ratios);
+    println!(
+        "  faces: step time {:.2}x that of point contact (median of {} rounds, {:.2}..{:.2}; {:.0} vs {:.0} steps/s)",
+        cost.ratio_median,
+        cost.ratios.len(),
+        cost.ratio_min,
+        cost.ratio_max,
+        rate_on,
+        rate_off
+    );
+    cost
+}
+
+/// Writes `--json`, if asked.
+fn finish(
+    args: &BenchArgs,
+    results: Vec<BenchResult>,
+    bounds: Vec<FmaBound>,
+    faces: Vec<FacesCost>,
+) -> Result<(), Failure> {
     if let Some(path) = &args.json {
         let json = serde_json::json!({
             "cpu": results.iter().find_map(|r| r.cpu.clone()),
             "flop_per_spring": FLOP_PER_SPRING,
             "fma_bounds": bounds,
             "results": results,
+            "faces_cost": faces,
         });
         let text = serde_json::to_string_pretty(&json).expect("json");
         std::fs::write(path, text).map_err(|e| io_failure(path, e))?;
@@ -206,78 +260,167 @@ pub fn time_scene(
     dt_note: Option<String>,
     make: impl Fn(&Scene) -> Result<Simulation, Failure>,
 ) -> Result<BenchResult, Failure> {
-    // Into contact first, if asked: every timed simulation starts from that state.
-    let start = if args.after_frames > 0 {
-        let mut warm = make(scene)?;
-        for _ in 0..args.after_frames {
-            warm.step_frame()?;
-        }
-        Some(warm.state()?)
-    } else {
-        None
-    };
-    let from_start = |sim: &mut Simulation| -> Result<(), Failure> {
-        if let Some(s) = &start {
-            sim.set_state(s)?;
-        }
-        Ok(())
-    };
-    // Size a run: time a short probe, then choose the steps that fill --seconds.
-    let probe_scene = with_steps(scene, 20);
-    let mut probe = make(&probe_scene)?;
-    from_start(&mut probe)?;
-    probe.step_frame()?;
-    probe.finish()?;
-    let t = Instant::now();
-    probe.step_frame()?;
-    probe.finish()?;
-    let per_step = t.elapsed().as_secs_f64() / 20.0;
-    let steps = ((args.seconds / per_step) as i64).clamp(1, 1_000_000);
-    let timed = with_steps(scene, steps);
-    let mut solver = make(&timed)?;
-    from_start(&mut solver)?;
-    solver.step_frame()?; // warm-up
-    solver.finish()?;
-    let mut rates = Vec::with_capacity(args.runs);
+    let mut timer = Timer::new(scene, args, &make)?;
     for _ in 0..args.runs {
+        timer.run()?;
+    }
+    timer.result(scene, args, dt_note)
+}
+
+/// `scene` with face-aware contact off and on for every collider, a run of
+/// each in turn: both results and, per round, the step time with faces over
+/// that without.
+fn time_faces(
+    scene: &Scene,
+    args: &BenchArgs,
+    dt_note: Option<String>,
+    make: impl Fn(&Scene) -> Result<Simulation, Failure>,
+) -> Result<(BenchResult, BenchResult, Vec<f64>), Failure> {
+    let variant = |on: bool| {
+        let mut s = scene.clone();
+        s.set_faces_all(on);
+        s
+    };
+    let (points, faces) = (variant(false), variant(true));
+    let mut off = Timer::new(&points, args, &make)?;
+    if off.solver.colliders().is_empty() {
+        return Err(Failure::Input(format!(
+            "--faces-cost: {} has no collider to switch face contact on for; give a scene with one",
+            scene.name
+        )));
+    }
+    let mut on = Timer::new(&faces, args, &make)?;
+    let mut ratios = Vec::with_capacity(args.runs);
+    for _ in 0..args.runs {
+        off.run()?;
+        on.run()?;
+        ratios.push(off.rates[off.rates.len() - 1] / on.rates[on.rates.len() - 1]);
+    }
+    Ok((off.result(&points, args, dt_note.clone())?, on.result(&faces, args, dt_note)?, ratios))
+}
+
+/// A solver set up to time `scene`: from the state `--after-frames` reach,
+/// its frames as many steps as fill `--seconds`, warmed up.
+struct Timer {
+    solver: Simulation,
+    steps: i64,
+    rates: Vec<f64>,
+}
+
+impl Timer {
+    fn new(
+        scene: &Scene,
+        args: &BenchArgs,
+        make: &impl Fn(&Scene) -> Result<Simulation, Failure>,
+    ) -> Result<Self, Failure> {
+        // Into contact first, if asked: every timed simulation starts from that state.
+        let start = if args.after_frames > 0 {
+            let mut warm = make(scene)?;
+            for _ in 0..args.after_frames {
+                warm.step_frame()?;
+            }
+            Some(warm.state()?)
+        } else {
+            None
+        };
+        let from_start = |sim: &mut Simulation| -> Result<(), Failure> {
+            if let Some(s) = &start {
+                sim.set_state(s)?;
+            }
+            Ok(())
+        };
+        // Size a run: time a short probe, then choose the steps that fill --seconds.
+        let probe_scene = with_steps(scene, 20);
+        let mut probe = make(&probe_scene)?;
+        from_start(&mut probe)?;
+        probe.step_frame()?;
+        probe.finish()?;
         let t = Instant::now();
-        solver.step_frame()?;
+        probe.step_frame()?;
+        probe.finish()?;
+        let per_step = t.elapsed().as_secs_f64() / 20.0;
+        let steps = ((args.seconds / per_step) as i64).clamp(1, 1_000_000);
+        let timed = with_steps(scene, steps);
+        let mut solver = make(&timed)?;
+        from_start(&mut solver)?;
+        solver.step_frame()?; // warm-up
         solver.finish()?;
-        rates.push(steps as f64 / t.elapsed().as_secs_f64());
+        Ok(Self { solver, steps, rates: Vec::with_capacity(args.runs) })
     }
-    if !solver.metrics()?.finite {
-        return Err(Failure::Run(format!("benchmark state blew up at {} x {}", scene.nx(), scene.ny())));
+
+    /// One timed run (a frame).
+    fn run(&mut self) -> Result<(), Failure> {
+        let t = Instant::now();
+        self.solver.step_frame()?;
+        self.solver.finish()?;
+        self.rates.push(self.steps as f64 / t.elapsed().as_secs_f64());
+        Ok(())
     }
-    rates.sort_by(f64::total_cmp);
-    let median = rates[rates.len() / 2];
-    let fabric = Fabric::from_scene(scene);
-    let info = solver.info();
-    let cpu = cpu_figures(&solver);
-    Ok(BenchResult {
-        nx: scene.nx(),
-        ny: scene.ny(),
-        backend: info.backend,
-        threads: info.threads,
-        precision: info.precision.name().into(),
-        integrator: scene.solver.integrator.name().into(),
-        response: info.response.name().into(),
-        dt_s: scene.step_s(),
-        dt_note,
-        steps_per_run: steps as u64,
-        runs: args.runs,
-        steps_per_s: median,
-        steps_per_s_min: rates[0],
-        steps_per_s_max: rates[rates.len() - 1],
-        sim_s_per_wall_s: median * scene.step_s(),
-        particle_steps_per_s: median * fabric.points() as f64,
-        spring_evals_per_s: median * (fabric.total_springs() as u64 * scene.solver.integrator.stages() as u64) as f64,
-        scene: scene.name.clone(),
-        colliders: solver.colliders().len(),
-        after_frames: args.after_frames,
-        cpu: cpu.as_ref().map(|c| c.0.clone()),
-        simd: cpu.map(|c| c.1),
-        fma_bound_fraction: None,
-    })
+
+    fn result(mut self, scene: &Scene, args: &BenchArgs, dt_note: Option<String>) -> Result<BenchResult, Failure> {
+        let solver = &mut self.solver;
+        if !solver.metrics()?.finite {
+            return Err(Failure::Run(format!("benchmark state blew up at {} x {}", scene.nx(), scene.ny())));
+        }
+        let rates = &mut self.rates;
+        rates.sort_by(f64::total_cmp);
+        let median = rates[rates.len() / 2];
+        let fabric = Fabric::from_scene(scene);
+        let info = solver.info();
+        let cpu = cpu_figures(solver);
+        Ok(BenchResult {
+            nx: scene.nx(),
+            ny: scene.ny(),
+            backend: info.backend,
+            threads: info.threads,
+            precision: info.precision.name().into(),
+            integrator: scene.solver.integrator.name().into(),
+            response: info.response.name().into(),
+            dt_s: scene.step_s(),
+            dt_note,
+            steps_per_run: self.steps as u64,
+            runs: args.runs,
+            steps_per_s: median,
+            steps_per_s_min: rates[0],
+            steps_per_s_max: rates[rates.len() - 1],
+            sim_s_per_wall_s: median * scene.step_s(),
+            particle_steps_per_s: median * fabric.points() as f64,
+            spring_evals_per_s: median
+                * (fabric.total_springs() as u64 * scene.solver.integrator.stages() as u64) as f64,
+            scene: scene.name.clone(),
+            colliders: solver.colliders().len(),
+            faces: solver.colliders().iter().any(|c| c.contact.faces),
+            after_frames: args.after_frames,
+            cpu: cpu.as_ref().map(|c| c.0.clone()),
+            simd: cpu.map(|c| c.1),
+            fma_bound_fraction: None,
+        })
+    }
+}
+
+/// The per-round ratios of `--faces-cost`, summarised.
+#[derive(Serialize)]
+pub struct FacesCost {
+    pub scene: String,
+    /// Step time with faces over that without: median, least and largest of the rounds.
+    pub ratio_median: f64,
+    pub ratio_min: f64,
+    pub ratio_max: f64,
+    pub ratios: Vec<f64>,
+}
+
+impl FacesCost {
+    fn new(scene: String, ratios: Vec<f64>) -> Self {
+        let mut sorted = ratios.clone();
+        sorted.sort_by(f64::total_cmp);
+        Self {
+            scene,
+            ratio_median: sorted[sorted.len() / 2],
+            ratio_min: sorted[0],
+            ratio_max: sorted[sorted.len() - 1],
+            ratios,
+        }
+    }
 }
 
 /// `scene` with frames of `steps` steps of its own step (XPBD: its substep).

@@ -156,6 +156,11 @@ pub struct BenchArgs {
     /// Frames to simulate before timing (e.g. into contact).
     #[arg(long, default_value_t = 0)]
     pub after_frames: u64,
+    /// Time the scene (or each size) with face-aware contact off and on for every collider,
+    /// a run of each in turn, and report the step time with faces over that without, per
+    /// round (median, min, max): the rounds see the same load on a shared machine
+    #[arg(long)]
+    pub faces_cost: bool,
     /// Collision response of every collider (default: ray-sphere for paper-static, the scene's own with --scene).
     #[arg(long, value_name = "reflect|ray-sphere|project")]
     pub method: Option<Response>,

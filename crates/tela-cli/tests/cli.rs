@@ -11,6 +11,10 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 fn temp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("tela-cli-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -197,6 +201,33 @@ fn bench_writes_json() {
     for k in ["threads", "steps_per_s", "particle_steps_per_s", "spring_evals_per_s"] {
         assert!(r[0][k].as_f64().unwrap() > 0.0, "{k}");
     }
+}
+
+#[test]
+fn bench_faces_cost_times_both_contacts_in_turn() {
+    let dir = temp_dir("bench-faces");
+    let json = dir.join("bench.json");
+    let args = ["bench", "--sizes", "12", "--after-frames", "1", "--faces-cost", "--runs", "3", "--seconds", "0.02"];
+    let o = tela(&[&args[..], &["--json", json.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("that of point contact"), "{}", stdout(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = v["results"].as_array().unwrap();
+    assert_eq!(r.len(), 2);
+    assert_eq!((r[0]["faces"].as_bool(), r[1]["faces"].as_bool()), (Some(false), Some(true)));
+    let cost = &v["faces_cost"][0];
+    let ratios = cost["ratios"].as_array().unwrap();
+    assert_eq!(ratios.len(), 3);
+    let median = cost["ratio_median"].as_f64().unwrap();
+    assert!(ratios.iter().any(|x| x.as_f64() == Some(median)) && median > 0.0, "{cost}");
+    // A scene without a collider has nothing to compare.
+    let bare = dir.join("bare.toml");
+    let scene =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/paper-static.toml")).unwrap();
+    let cut = scene.find("[sphere]").unwrap();
+    std::fs::write(&bare, &scene[..cut]).unwrap();
+    let o = tela(&["bench", "--scene", bare.to_str().unwrap(), "--faces-cost", "--runs", "1", "--seconds", "0.01"]);
+    assert!(!o.status.success() && stderr(&o).contains("no collider"), "{}", stderr(&o));
 }
 
 #[test]
