@@ -260,7 +260,7 @@ pub fn time_scene(
     dt_note: Option<String>,
     make: impl Fn(&Scene) -> Result<Simulation, Failure>,
 ) -> Result<BenchResult, Failure> {
-    let mut timer = Timer::new(scene, args, &make)?;
+    let mut timer = Timer::new(scene, args, &make, None)?;
     for _ in 0..args.runs {
         timer.run()?;
     }
@@ -282,14 +282,15 @@ fn time_faces(
         s
     };
     let (points, faces) = (variant(false), variant(true));
-    let mut off = Timer::new(&points, args, &make)?;
-    if off.solver.colliders().is_empty() {
+    // Runs of the same steps, so that a round's two runs simulate the same span.
+    let mut on = Timer::new(&faces, args, &make, None)?;
+    if on.solver.colliders().is_empty() {
         return Err(Failure::Input(format!(
             "--faces-cost: {} has no collider to switch face contact on for; give a scene with one",
             scene.name
         )));
     }
-    let mut on = Timer::new(&faces, args, &make)?;
+    let mut off = Timer::new(&points, args, &make, Some(on.steps))?;
     let mut ratios = Vec::with_capacity(args.runs);
     for _ in 0..args.runs {
         off.run()?;
@@ -300,7 +301,7 @@ fn time_faces(
 }
 
 /// A solver set up to time `scene`: from the state `--after-frames` reach,
-/// its frames as many steps as fill `--seconds`, warmed up.
+/// its frames as many steps as fill `--seconds` (or `steps`), warmed up.
 struct Timer {
     solver: Simulation,
     steps: i64,
@@ -312,6 +313,7 @@ impl Timer {
         scene: &Scene,
         args: &BenchArgs,
         make: &impl Fn(&Scene) -> Result<Simulation, Failure>,
+        steps: Option<i64>,
     ) -> Result<Self, Failure> {
         // Into contact first, if asked: every timed simulation starts from that state.
         let start = if args.after_frames > 0 {
@@ -330,16 +332,21 @@ impl Timer {
             Ok(())
         };
         // Size a run: time a short probe, then choose the steps that fill --seconds.
-        let probe_scene = with_steps(scene, 20);
-        let mut probe = make(&probe_scene)?;
-        from_start(&mut probe)?;
-        probe.step_frame()?;
-        probe.finish()?;
-        let t = Instant::now();
-        probe.step_frame()?;
-        probe.finish()?;
-        let per_step = t.elapsed().as_secs_f64() / 20.0;
-        let steps = ((args.seconds / per_step) as i64).clamp(1, 1_000_000);
+        let steps = match steps {
+            Some(k) => k,
+            None => {
+                let probe_scene = with_steps(scene, 20);
+                let mut probe = make(&probe_scene)?;
+                from_start(&mut probe)?;
+                probe.step_frame()?;
+                probe.finish()?;
+                let t = Instant::now();
+                probe.step_frame()?;
+                probe.finish()?;
+                let per_step = t.elapsed().as_secs_f64() / 20.0;
+                ((args.seconds / per_step) as i64).clamp(1, 1_000_000)
+            }
+        };
         let timed = with_steps(scene, steps);
         let mut solver = make(&timed)?;
         from_start(&mut solver)?;
