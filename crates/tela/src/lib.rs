@@ -43,7 +43,7 @@ pub use colliders::{
 };
 pub use cpu::{
     cpu_backend, cpu_backend_with, cpu_name, flush_subnormals_on_this_thread, flushes_subnormals, CpuBackend,
-    CpuOptions, Phase, SimdLevel, PARALLEL_POINTS,
+    CpuOptions, Phase, SimdLevel, FACE_PARALLEL_POINTS, PARALLEL_POINTS,
 };
 pub use error::{SceneError, SolverError};
 pub use export::{vertex_normals, write_obj};

@@ -156,12 +156,36 @@ fn face_corrections_leave_the_stage_input_a_full_reload_gives() {
     }
 }
 
+#[test]
+fn bands_on_one_thread_beside_the_face_pass_give_the_bits_of_bands_on_two() {
+    // A small cloth with faces on runs its bands one after another while the
+    // face pass runs each step (`FACE_PARALLEL_POINTS`): the same bits as on
+    // their threads.
+    let mut s = scene("paper-moving", Integrator::Rk4);
+    (s.collision.faces, s.collision.radius_offset) = (true, false);
+    s.cloth.origin_m[1] = 0.8;
+    s.validate().expect("valid");
+    for precision in [Precision::F32, Precision::F64] {
+        let run = |face_parallel_points| {
+            let options = tela::CpuOptions { threads: 2, face_parallel_points, ..Default::default() };
+            let mut sim = Simulation::new(&s, tela::cpu_backend_with(&s, precision, options));
+            assert_eq!(sim.info().threads, 2, "two bands");
+            continue_run(&mut sim, 40);
+            assert!(in_contact(&mut sim), "the cloth reaches the sphere");
+            sim.state().expect("state")
+        };
+        assert!(run(tela::FACE_PARALLEL_POINTS) == run(0), "{}: serial bands differ", precision.name());
+    }
+}
+
 fn same_bits_on_1_2_4_threads(s: &Scene, frames: u64) {
     for precision in [Precision::F32, Precision::F64] {
         let states: Vec<tela::State> = [1, 2, 4]
             .into_iter()
             .map(|threads| {
-                let options = tela::CpuOptions { parallel_points: 1024, threads, ..tela::CpuOptions::default() };
+                // Bands on their threads even beside the face pass (the swept face depth, in f64).
+                let (parallel_points, face_parallel_points) = (1024, 0);
+                let options = tela::CpuOptions { parallel_points, face_parallel_points, threads, ..Default::default() };
                 let mut sim = Simulation::new(s, tela::cpu_backend_with(s, precision, options));
                 assert_eq!(sim.info().threads, threads, "bands follow the thread count");
                 continue_run(&mut sim, frames);

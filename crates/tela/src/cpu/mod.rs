@@ -63,6 +63,14 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 /// when both cores were free: a step joins its threads four times, so one
 /// core busy with other work stalls it (`threads = 1` then runs faster).
 pub const PARALLEL_POINTS: usize = 1024;
+/// Cloths with fewer points run their bands one after another on one thread
+/// while a face pass runs each step (faces on a collider, or the swept face
+/// depth): the pass is serial, the pool's other threads fall asleep during it,
+/// and waking them at the next sweep cost more than the bands' split saved
+/// (paper-static with faces, frame 300 on, f32: 18.0k and 12.7k steps/s on two
+/// threads against 20.3k and 18.4k on one, alternated; AMD EPYC, 2 cores).
+/// Either way the same bits.
+pub const FACE_PARALLEL_POINTS: usize = 8192;
 /// Points per block of a sweep (the block's temporaries stay in L2). Each
 /// block ends by handing on the forces the next one reads: with 1,024-point
 /// blocks (two rows at 512 points a row) the hand-on of two whole rows copied
@@ -82,6 +90,9 @@ pub struct CpuOptions {
     /// Use rayon when the cloth has at least this many points (default:
     /// [`PARALLEL_POINTS`], or the `TELA_PARALLEL_POINTS` environment variable).
     pub parallel_points: usize,
+    /// With a face pass each step, use rayon only from this many points on
+    /// (default: [`FACE_PARALLEL_POINTS`], or `TELA_FACE_PARALLEL_POINTS`).
+    pub face_parallel_points: usize,
     /// Worker threads (default: 0, one per core, or the `TELA_THREADS`
     /// environment variable). Any count gives the same results, bit for bit.
     pub threads: usize,
@@ -110,6 +121,7 @@ pub struct CpuOptions {
 impl Default for CpuOptions {
     fn default() -> Self {
         let env = std::env::var("TELA_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok());
+        let face_env = std::env::var("TELA_FACE_PARALLEL_POINTS").ok().and_then(|s| s.parse().ok());
         let threads = std::env::var("TELA_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
         let simd = match std::env::var("TELA_SIMD")
             .ok()
@@ -129,6 +141,7 @@ impl Default for CpuOptions {
         let face_certificates = std::env::var("TELA_FACE_CERTIFICATES").ok().as_deref() != Some("0");
         Self {
             parallel_points: env.unwrap_or(PARALLEL_POINTS),
+            face_parallel_points: face_env.unwrap_or(FACE_PARALLEL_POINTS),
             threads,
             simd,
             swept_faces,
@@ -152,6 +165,9 @@ pub struct CpuBackend<T: Real> {
     nx: usize,
     parallel: bool,
     threads: usize,
+    /// Whether the bands run on one thread while a face pass runs each step
+    /// ([`FACE_PARALLEL_POINTS`]).
+    serial_with_faces: bool,
     pool: std::sync::Arc<rayon::ThreadPool>,
     simd: SimdLevel,
     block_rows: usize,
@@ -430,6 +446,7 @@ impl<T: Real> CpuBackend<T> {
         let mut s = Self {
             nx,
             parallel,
+            serial_with_faces: n < options.face_parallel_points,
             threads: nbands,
             pool,
             simd: options.simd,
@@ -728,6 +745,8 @@ impl<T: Real> Backend for CpuBackend<T> {
             f.swept.resize(colliders.len(), 0.0);
             f.begin_frame();
         }
+        let parallel = self.parallel;
+        self.parallel &= !(self.serial_with_faces && need && !colliders.is_empty());
         pool.install(|| {
             for s in 1..=substeps {
                 self.step_colliders.clear();
@@ -748,6 +767,7 @@ impl<T: Real> Backend for CpuBackend<T> {
                 }
             }
         });
+        self.parallel = parallel;
         self.swept_valid = true;
         Ok(())
     }
