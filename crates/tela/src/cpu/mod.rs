@@ -63,14 +63,18 @@ use crate::simulation::{Backend, BackendInfo, PointState, Precision};
 /// when both cores were free: a step joins its threads four times, so one
 /// core busy with other work stalls it (`threads = 1` then runs faster).
 pub const PARALLEL_POINTS: usize = 1024;
-/// Cloths with fewer points run their bands one after another on one thread
-/// while a face pass runs each step (faces on a collider, or the swept face
-/// depth): the pass is serial, the pool's other threads fall asleep during it,
-/// and waking them at the next sweep cost more than the bands' split saved
-/// (paper-static with faces, frame 300 on, f32: 18.0k and 12.7k steps/s on two
-/// threads against 20.3k and 18.4k on one, alternated; AMD EPYC, 2 cores).
+/// While a face pass runs each step (faces on a collider, or the swept face
+/// depth), a step whose sweeps have less work than this, counted as points
+/// times one plus the colliders (each collider's point contact is in the last
+/// sweep), runs its bands one after another on one thread: the pass is serial,
+/// the pool's other threads fall asleep during it, and waking them at the next
+/// sweep cost more than the bands' split saved. Paper-static with faces (1,024
+/// points, one collider), frame 300 on, f32: 18.0k and 12.7k steps/s on two
+/// threads against 20.3k and 18.4k on one, alternated; 64 x 64 falling, 5.5k on
+/// two, 5.9k on one; but 128 x 128 2.0k on two, 1.8k on one, and sphere-field
+/// (2,304 points, 64 spheres) 1.8k on two, 1.2k on one (AMD EPYC, 2 cores).
 /// Either way the same bits.
-pub const FACE_PARALLEL_POINTS: usize = 8192;
+pub const FACE_PARALLEL_POINTS: usize = 16384;
 /// Points per block of a sweep (the block's temporaries stay in L2). Each
 /// block ends by handing on the forces the next one reads: with 1,024-point
 /// blocks (two rows at 512 points a row) the hand-on of two whole rows copied
@@ -90,8 +94,9 @@ pub struct CpuOptions {
     /// Use rayon when the cloth has at least this many points (default:
     /// [`PARALLEL_POINTS`], or the `TELA_PARALLEL_POINTS` environment variable).
     pub parallel_points: usize,
-    /// With a face pass each step, use rayon only from this many points on
-    /// (default: [`FACE_PARALLEL_POINTS`], or `TELA_FACE_PARALLEL_POINTS`).
+    /// With a face pass each step, use rayon only from this much work on,
+    /// points times one plus the colliders (default: [`FACE_PARALLEL_POINTS`],
+    /// or `TELA_FACE_PARALLEL_POINTS`).
     pub face_parallel_points: usize,
     /// Worker threads (default: 0, one per core, or the `TELA_THREADS`
     /// environment variable). Any count gives the same results, bit for bit.
@@ -165,9 +170,9 @@ pub struct CpuBackend<T: Real> {
     nx: usize,
     parallel: bool,
     threads: usize,
-    /// Whether the bands run on one thread while a face pass runs each step
-    /// ([`FACE_PARALLEL_POINTS`]).
-    serial_with_faces: bool,
+    /// Below how much work (points times one plus the colliders) the bands run
+    /// on one thread while a face pass runs each step ([`FACE_PARALLEL_POINTS`]).
+    face_parallel_points: usize,
     pool: std::sync::Arc<rayon::ThreadPool>,
     simd: SimdLevel,
     block_rows: usize,
@@ -446,7 +451,7 @@ impl<T: Real> CpuBackend<T> {
         let mut s = Self {
             nx,
             parallel,
-            serial_with_faces: n < options.face_parallel_points,
+            face_parallel_points: options.face_parallel_points,
             threads: nbands,
             pool,
             simd: options.simd,
@@ -746,7 +751,8 @@ impl<T: Real> Backend for CpuBackend<T> {
             f.begin_frame();
         }
         let parallel = self.parallel;
-        self.parallel &= !(self.serial_with_faces && need && !colliders.is_empty());
+        let work = self.fabric.points().saturating_mul(1 + colliders.len());
+        self.parallel &= !(need && !colliders.is_empty() && work < self.face_parallel_points);
         pool.install(|| {
             for s in 1..=substeps {
                 self.step_colliders.clear();
