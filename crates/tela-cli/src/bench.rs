@@ -293,9 +293,7 @@ fn time_faces(
     let mut off = Timer::new(&points, args, &make, Some(on.steps))?;
     let mut ratios = Vec::with_capacity(args.runs);
     for _ in 0..args.runs {
-        off.run()?;
-        on.run()?;
-        ratios.push(off.rates[off.rates.len() - 1] / on.rates[on.rates.len() - 1]);
+        ratios.push(off.run()? / on.run()?);
     }
     Ok((off.result(&points, args, dt_note.clone())?, on.result(&faces, args, dt_note)?, ratios))
 }
@@ -355,13 +353,14 @@ impl Timer {
         Ok(Self { solver, steps, rates: Vec::with_capacity(args.runs) })
     }
 
-    /// One timed run (a frame).
-    fn run(&mut self) -> Result<(), Failure> {
+    /// One timed run (a frame): its steps/s.
+    fn run(&mut self) -> Result<f64, Failure> {
         let t = Instant::now();
         self.solver.step_frame()?;
         self.solver.finish()?;
-        self.rates.push(self.steps as f64 / t.elapsed().as_secs_f64());
-        Ok(())
+        let rate = self.steps as f64 / t.elapsed().as_secs_f64();
+        self.rates.push(rate);
+        Ok(rate)
     }
 
     fn result(mut self, scene: &Scene, args: &BenchArgs, dt_note: Option<String>) -> Result<BenchResult, Failure> {
@@ -369,9 +368,7 @@ impl Timer {
         if !solver.metrics()?.finite {
             return Err(Failure::Run(format!("benchmark state blew up at {} x {}", scene.nx(), scene.ny())));
         }
-        let rates = &mut self.rates;
-        rates.sort_by(f64::total_cmp);
-        let median = rates[rates.len() / 2];
+        let (median, min, max) = median_min_max(&self.rates);
         let fabric = Fabric::from_scene(scene);
         let info = solver.info();
         let cpu = cpu_figures(solver);
@@ -388,8 +385,8 @@ impl Timer {
             steps_per_run: self.steps as u64,
             runs: args.runs,
             steps_per_s: median,
-            steps_per_s_min: rates[0],
-            steps_per_s_max: rates[rates.len() - 1],
+            steps_per_s_min: min,
+            steps_per_s_max: max,
             sim_s_per_wall_s: median * scene.step_s(),
             particle_steps_per_s: median * fabric.points() as f64,
             spring_evals_per_s: median
@@ -418,16 +415,16 @@ pub struct FacesCost {
 
 impl FacesCost {
     fn new(scene: String, ratios: Vec<f64>) -> Self {
-        let mut sorted = ratios.clone();
-        sorted.sort_by(f64::total_cmp);
-        Self {
-            scene,
-            ratio_median: sorted[sorted.len() / 2],
-            ratio_min: sorted[0],
-            ratio_max: sorted[sorted.len() - 1],
-            ratios,
-        }
+        let (ratio_median, ratio_min, ratio_max) = median_min_max(&ratios);
+        Self { scene, ratio_median, ratio_min, ratio_max, ratios }
     }
+}
+
+/// The median (the upper one of an even count), least and largest of `values` (not empty).
+fn median_min_max(values: &[f64]) -> (f64, f64, f64) {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    (sorted[sorted.len() / 2], sorted[0], sorted[sorted.len() - 1])
 }
 
 /// `scene` with frames of `steps` steps of its own step (XPBD: its substep).
