@@ -114,6 +114,7 @@ use glam::DVec3;
 use crate::colliders::{contact_velocity, ColliderFrame, Pose, SKIN_M};
 use crate::cpu::SimdLevel;
 use crate::fabric::Fabric;
+use crate::face_sweep::{sweep_at, Coords, Grid, Scratch, Sweep};
 use crate::shapes::Shape;
 
 /// Jacobi iterations at most (step 4).
@@ -266,125 +267,10 @@ fn l1(v: DVec3) -> f64 {
     v.abs().element_sum()
 }
 
-/// Componentwise min and max by comparison (one instruction a component,
-/// where `f64::min` also has to pick the non-NaN operand), and a max of two
-/// non-negative figures: for the tile boxes, whose NaNs nothing reads.
-#[inline]
-fn min3(a: DVec3, b: DVec3) -> DVec3 {
-    DVec3::new(if a.x < b.x { a.x } else { b.x }, if a.y < b.y { a.y } else { b.y }, if a.z < b.z { a.z } else { b.z })
-}
-#[inline]
-fn max3(a: DVec3, b: DVec3) -> DVec3 {
-    DVec3::new(if a.x > b.x { a.x } else { b.x }, if a.y > b.y { a.y } else { b.y }, if a.z > b.z { a.z } else { b.z })
-}
-#[inline]
-fn max1(a: f64, b: f64) -> f64 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
-/// What a step's sweep works out per vertex besides the boxes: nothing, the
-/// spread alone (`x0`), or with certificates in a chain of steps also the
-/// motion bound (`l1(x0 - after) + spread`, into `motion`), taking `x` as
-/// the new `after`.
-enum Sweep<'a> {
-    Still,
-    Spread { x0: &'a [DVec3] },
-    Chain { x0: &'a [DVec3], after: &'a mut [DVec3], motion: &'a mut [f64] },
-}
-
-/// Per vertex row stretch of each tile column: the box of `x` grown by the
-/// largest spread of its vertices (how far, in the 1-norm, a vertex moved in
-/// the step: then the box holds where it started too), and the largest
-/// motion bound (infinite without). `spread` is scratch of a row's length.
-#[inline(always)]
-fn row_boxes(x: &[DVec3], (nx, rows, cols): Sizes, (out, out_motion): RowOut, mut sweep: Sweep, spread: &mut [f64]) {
-    // Padded by the rounding of the spread (relative, a few ulps) and of the
-    // subtraction (of the coordinates' size), so that the box holds the true
-    // start positions, not only rounded ones.
-    let grown = |lo: DVec3, hi: DVec3, g: f64| {
-        let pad = DVec3::splat(g * (1.0 + 8.0 * f64::EPSILON)) + lo.abs().max(hi.abs()) * (4.0 * f64::EPSILON);
-        (lo - pad, hi + pad)
-    };
-    let spread = &mut spread[..nx];
-    for r in 0..rows {
-        let row = r * nx..(r + 1) * nx;
-        let xr = &x[row.clone()];
-        // Per vertex first, over slices of the row (no bounds checks).
-        let mo: Option<&[f64]> = match &mut sweep {
-            Sweep::Still => {
-                spread.fill(0.0);
-                None
-            }
-            Sweep::Spread { x0 } => {
-                for ((s, &p), &q) in spread.iter_mut().zip(xr).zip(&x0[row.clone()]) {
-                    *s = l1(p - q);
-                }
-                None
-            }
-            Sweep::Chain { x0, after, motion } => {
-                let (ar, mr) = (&mut after[row.clone()], &mut motion[row.clone()]);
-                for ((((s, m), a), &p), &q) in spread.iter_mut().zip(mr.iter_mut()).zip(ar).zip(xr).zip(&x0[row]) {
-                    *s = l1(p - q);
-                    *m = l1(q - *a) + *s;
-                    *a = p;
-                }
-                Some(&mr[..])
-            }
-        };
-        // Stretch `c` holds vertices `TILE c..=TILE (c + 1)` of the row (the
-        // last one ends at the row's end).
-        for c in 0..cols {
-            let (a, e) = (c * TILE, ((c + 1) * TILE).min(nx - 1));
-            let (mut lo, mut hi, mut g) = (xr[a], xr[a], spread[a]);
-            let mut most = mo.map_or(f64::INFINITY, |m| m[a]);
-            for i in a + 1..e + 1 {
-                let p = xr[i];
-                (lo, hi, g) = (min3(lo, p), max3(hi, p), max1(g, spread[i]));
-                if let Some(m) = mo {
-                    most = max1(most, m[i]);
-                }
-            }
-            out[r * cols + c] = grown(lo, hi, g);
-            out_motion[r * cols + c] = most;
-        }
-    }
-}
-
-type Sizes = (usize, usize, usize);
-type RowOut<'a> = (&'a mut [(DVec3, DVec3)], &'a mut [f64]);
-
-/// [`row_boxes`] compiled for a SIMD level (its per vertex streams run as
-/// wide as the level allows): the same operations in the same order, so the
-/// same bits at every level.
-fn row_boxes_at(simd: SimdLevel, x: &[DVec3], sizes: Sizes, out: RowOut, sweep: Sweep, spread: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn avx2(x: &[DVec3], sizes: Sizes, out: RowOut, sweep: Sweep, spread: &mut [f64]) {
-        row_boxes(x, sizes, out, sweep, spread)
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-    fn avx512(x: &[DVec3], sizes: Sizes, out: RowOut, sweep: Sweep, spread: &mut [f64]) {
-        row_boxes(x, sizes, out, sweep, spread)
-    }
-    match simd {
-        // SAFETY: a level is only set where `SimdLevel::available` detected its features.
-        #[cfg(target_arch = "x86_64")]
-        SimdLevel::Avx2 => unsafe { avx2(x, sizes, out, sweep, spread) },
-        #[cfg(target_arch = "x86_64")]
-        SimdLevel::Avx512 => unsafe { avx512(x, sizes, out, sweep, spread) },
-        _ => row_boxes(x, sizes, out, sweep, spread),
-    }
-}
-
 /// How far (1-norm) the corrections of earlier colliders of the step moved
 /// the triangle's vertices from `after`, the point response's positions.
-fn corrected_by(tri: [u32; 3], x: &[DVec3], after: &[DVec3]) -> f64 {
-    tri.map(|i| l1(x[i as usize] - after[i as usize])).into_iter().fold(0.0, f64::max)
+fn corrected_by(tri: [u32; 3], x: &Coords, after: &Coords) -> f64 {
+    tri.map(|i| l1(x.get(i as usize) - after.get(i as usize))).into_iter().fold(0.0, f64::max)
 }
 
 /// What step 1 reads, for the vertices a test needs.
@@ -392,8 +278,8 @@ fn corrected_by(tri: [u32; 3], x: &[DVec3], after: &[DVec3]) -> f64 {
 struct Inputs<'a> {
     start: &'a Pose,
     end: &'a Pose,
-    x0: &'a [DVec3],
-    x: &'a [DVec3],
+    x0: &'a Coords,
+    x: &'a Coords,
 }
 
 /// The face pass of one cloth, with its scratch (the hot loop allocates nothing).
@@ -410,15 +296,13 @@ pub struct FacePass {
     moved: Vec<bool>,
     normal: Vec<DVec3>,
     /// Per tile, the world box of its vertices' positions this step (see
-    /// [`FacePass::begin_step`]), built from the boxes of each vertex row's
-    /// stretch in each tile column; per vertex, the tiles that hold it.
+    /// [`FacePass::begin_step`]); per vertex, the tiles that hold it.
     boxes: Vec<(DVec3, DVec3)>,
-    row_boxes: Vec<(DVec3, DVec3)>,
-    /// Per tile and per row stretch, the largest motion bound of its
-    /// vertices this step; per triangle, its tile.
+    /// Per tile, the largest motion bound of its vertices this step; per
+    /// triangle, its tile.
     tile_motion: Vec<f64>,
-    row_motion: Vec<f64>,
     tri_tile: Vec<u32>,
+    rows: usize,
     nx: usize,
     tile_cols: usize,
     /// Per tile, whether the last gather took it, and for which collider slot
@@ -449,11 +333,11 @@ pub struct FacePass {
     /// whether a pass of this step has moved a vertex.
     certs: Vec<Option<Certificates>>,
     motion: Vec<f64>,
-    after: Vec<DVec3>,
+    after: Coords,
     after_step: u64,
     corrected: bool,
-    /// Scratch of a row's length for [`row_boxes`], and the SIMD level it runs at.
-    spread: Vec<f64>,
+    /// Scratch of the per vertex sweep, and the SIMD level it runs at.
+    scratch: Scratch,
     simd: SimdLevel,
     /// Per vertex, how far (1-norm) this pass's corrections moved it so far;
     /// the vertices moved, in the order they first moved.
@@ -513,12 +397,11 @@ impl FacePass {
         }
         Self {
             tile_motion: vec![f64::INFINITY; tiles.len()],
-            row_motion: vec![f64::INFINITY; ny * tile_cols],
             tri_tile,
             topo,
             tiles,
             boxes,
-            row_boxes: vec![(DVec3::ZERO, DVec3::ZERO); ny * tile_cols],
+            rows: ny,
             tile_hit,
             gathered: usize::MAX,
             nx,
@@ -545,9 +428,9 @@ impl FacePass {
             round: 0,
             certs: Vec::new(),
             motion: vec![0.0; n],
-            spread: vec![0.0; nx],
+            scratch: Scratch::default(),
             simd: SimdLevel::Sse2,
-            after: vec![DVec3::ZERO; n],
+            after: Coords::zeros(n),
             after_step: 0,
             corrected: false,
             nudge: vec![0.0; n],
@@ -571,45 +454,24 @@ impl FacePass {
     /// `x0`, so that they hold `x0` too. One step's colliders share them
     /// ([`FacePass::apply_in_step`] grows them by the vertices it moves, so
     /// that they keep holding every position).
-    pub fn begin_step(&mut self, x0: Option<&[DVec3]>, x: &[DVec3]) {
+    pub fn begin_step(&mut self, x0: Option<&Coords>, x: &Coords) {
         self.step += 1;
         self.corrected = false;
-        let (nx, cols) = (self.nx, self.tile_cols);
-        let rows = self.row_boxes.len().checked_div(cols).unwrap_or(0);
+        let grid = Grid { nx: self.nx, rows: self.rows, tile: TILE, cols: self.tile_cols };
         let chain = self.certify && self.after_step + 1 == self.step;
-        let boxes = (&mut self.row_boxes[..], &mut self.row_motion[..]);
         let sweep = match x0 {
             Some(x0) if chain => Sweep::Chain { x0, after: &mut self.after, motion: &mut self.motion },
             Some(x0) => {
                 if self.certify {
-                    self.after.copy_from_slice(x);
+                    self.after.copy_from(x);
                     self.motion.fill(f64::INFINITY);
                 }
                 Sweep::Spread { x0 }
             }
             None => Sweep::Still,
         };
-        row_boxes_at(self.simd, x, (nx, rows, cols), boxes, sweep, &mut self.spread);
+        sweep_at(self.simd, x, grid, &mut self.boxes, &mut self.tile_motion, sweep, &mut self.scratch);
         self.after_step = if x0.is_some() && self.certify { self.step } else { 0 };
-        if cols == 0 {
-            return;
-        }
-        let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        // Min and max are exact: the same boxes as vertex by vertex.
-        let tile_rows = self.boxes.chunks_mut(cols).zip(self.tile_motion.chunks_mut(cols));
-        for (tr, (boxes, motion)) in tile_rows.enumerate() {
-            // Vertex rows `TILE tr..=TILE (tr + 1)` (the last tile row ends at the cloth's edge).
-            let first = tr * TILE * cols;
-            let span = first..(((tr + 1) * TILE).min(rows - 1) + 1) * cols;
-            let (row_boxes, row_motion) = (&self.row_boxes[span.clone()], &self.row_motion[span]);
-            for (c, (b, m)) in boxes.iter_mut().zip(motion).enumerate() {
-                let (mut lo, mut hi, mut most) = (empty.0, empty.1, 0.0);
-                for (&(l, h), &rm) in row_boxes[c..].iter().step_by(cols).zip(row_motion[c..].iter().step_by(cols)) {
-                    (lo, hi, most) = (min3(lo, l), max3(hi, h), max1(most, rm));
-                }
-                (*b, *m) = ((lo, hi), most);
-            }
-        }
     }
 
     /// Collects the candidate triangles of the tiles whose box may touch the
@@ -672,8 +534,8 @@ impl FacePass {
         start: &Pose,
         end: &Pose,
         dt: f64,
-        x0: &[DVec3],
-        x: &mut [DVec3],
+        x0: &Coords,
+        x: &mut Coords,
         v: &mut [DVec3],
         w: &[f64],
     ) -> usize {
@@ -709,8 +571,8 @@ impl FacePass {
         start: &Pose,
         end: &Pose,
         dt: f64,
-        x0: &[DVec3],
-        x: &mut [DVec3],
+        x0: &Coords,
+        x: &mut Coords,
         v: &mut [DVec3],
         w: &[f64],
     ) -> usize {
@@ -730,8 +592,8 @@ impl FacePass {
         shape: &Shape,
         start: &Pose,
         end: &Pose,
-        x0: &[DVec3],
-        x: &[DVec3],
+        x0: &Coords,
+        x: &Coords,
         w: &[f64],
     ) -> usize {
         let shape = *shape;
@@ -922,19 +784,20 @@ impl FacePass {
 
     /// Step 5 for the vertices [`FacePass::find_in_step`] moved (`v` need
     /// hold only theirs); each vertex on its own, so in any order.
-    pub fn respond(&mut self, f: &ColliderFrame, start: &Pose, end: &Pose, dt: f64, x: &mut [DVec3], v: &mut [DVec3]) {
+    pub fn respond(&mut self, f: &ColliderFrame, start: &Pose, end: &Pose, dt: f64, x: &mut Coords, v: &mut [DVec3]) {
         if !self.moved_list.is_empty() {
             self.corrected = true;
         }
         for &i in &self.moved_list {
             let i = i as usize;
-            x[i] = end.apply(self.p[i]);
-            let vc = (x[i] - start.apply(self.p[i])) / dt;
+            let xi = end.apply(self.p[i]);
+            x.set(i, xi);
+            let vc = (xi - start.apply(self.p[i])) / dt;
             v[i] = contact_velocity(&f.contact, end.rotate(self.normal[i]), v[i], vc);
             // The step's boxes hold every position the later colliders see.
             for &k in self.vertex_tiles[i].iter().filter(|&&k| k != u32::MAX) {
                 let b = &mut self.boxes[k as usize];
-                *b = (b.0.min(x[i]), b.1.max(x[i]));
+                *b = (b.0.min(xi), b.1.max(xi));
             }
         }
     }
@@ -979,8 +842,8 @@ impl FacePass {
             let i = i as usize;
             if self.ready[i] != self.pass {
                 self.ready[i] = self.pass;
-                self.a[i] = src.start.inverse_apply(src.x0[i]);
-                self.p[i] = src.end.inverse_apply(src.x[i]);
+                self.a[i] = src.start.inverse_apply(src.x0.get(i));
+                self.p[i] = src.end.inverse_apply(src.x.get(i));
                 self.sdf[i] = shape.sdf(self.p[i]);
                 self.disp[i] = (self.p[i] - self.a[i]).length();
                 self.moved[i] = false;
@@ -996,17 +859,17 @@ impl FacePass {
     }
 
     /// The deepest any triangle of `x` reaches inside `shape` at `pose`, in m (0 if none).
-    pub fn max_depth(&mut self, shape: &Shape, pose: &Pose, x: &[DVec3]) -> f64 {
+    pub fn max_depth(&mut self, shape: &Shape, pose: &Pose, x: &Coords) -> f64 {
         self.begin_step(None, x);
         self.max_depth_in_step(shape, pose, x)
     }
 
     /// [`FacePass::max_depth`] with the tile boxes of the step (which hold `x`).
-    pub fn max_depth_in_step(&mut self, shape: &Shape, pose: &Pose, x: &[DVec3]) -> f64 {
+    pub fn max_depth_in_step(&mut self, shape: &Shape, pose: &Pose, x: &Coords) -> f64 {
         self.gather_candidates(shape, pose, 0.0, usize::MAX);
         for &i in &self.cand_vertices {
             let i = i as usize;
-            self.p[i] = pose.inverse_apply(x[i]);
+            self.p[i] = pose.inverse_apply(x.get(i));
             self.sdf[i] = shape.sdf(self.p[i]);
         }
         let mut deepest: f64 = 0.0;
@@ -1228,7 +1091,7 @@ mod tests {
                 f.rest_positions.iter().enumerate().map(|(i, p)| DVec3::from(*p) + wobble(i, 1.0)).collect();
             for step in 0..3 {
                 let x: Vec<DVec3> = x0.iter().enumerate().map(|(i, p)| *p + wobble(i, 2.0 + step as f64)).collect();
-                pass.begin_step(Some(&x0), &x);
+                pass.begin_step(Some(&Coords::from(&x0[..])), &Coords::from(&x[..]));
                 for (t, &(lo, hi)) in pass.tiles.iter().zip(&pass.boxes) {
                     for &v in &t.vertices {
                         for p in [x[v as usize], x0[v as usize]] {
@@ -1266,12 +1129,13 @@ mod tests {
         let c = DVec3::new(0.0, -0.25, 0.0);
         let fr = frame(Shape::Sphere { radius: 0.3 }, ShapeKind::Sphere, c, c);
         let x0: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
-        let (mut x, mut v) = (x0.clone(), vec![DVec3::ZERO; 4]);
+        let (x0, mut x, mut v) = (Coords::from(&x0[..]), Coords::from(&x0[..]), vec![DVec3::ZERO; 4]);
         let w = vec![1.0; 4];
         assert!((pass.max_depth(&fr.shape, &fr.end, &x) - 0.05).abs() < 1e-12);
         let moved = pass.apply(&fr, &fr.start, &fr.end, 1e-3, &x0, &mut x, &mut v, &w);
         assert_eq!(moved, 4);
         let after = pass.max_depth(&fr.shape, &fr.end, &x);
+        let x = x.to_vec();
         assert!(after <= 1e-9, "face depth after the pass {after}");
         // The deepest point, the cell's middle on the diagonal 0-3, rises by the depth; no corner sinks.
         assert!((x[0].y + x[3].y) / 2.0 >= 0.05, "{x:?}");
@@ -1292,12 +1156,13 @@ mod tests {
         let rod = Shape::Capsule { a: DVec3::new(0.0, -0.1, 0.0), b: DVec3::new(0.0, 0.1, 0.0), radius: 0.01 };
         let fr = frame(rod, ShapeKind::Capsule, DVec3::new(0.0, 0.0, -0.02), DVec3::new(0.0, 0.0, 0.03));
         let x0: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
-        let (mut x, mut v) = (x0.clone(), vec![DVec3::ZERO; 4]);
+        let (x0, mut x, mut v) = (Coords::from(&x0[..]), Coords::from(&x0[..]), vec![DVec3::ZERO; 4]);
         assert_eq!(pass_depth(&f, &fr, &x), 0.0, "the end triangles are outside: only the sweep shows the crossing");
         let mut pass = FacePass::new(&f);
         let moved = pass.apply(&fr, &fr.start, &fr.end, 1e-3, &x0, &mut x, &mut v, &[1.0; 4]);
         assert!(moved > 0);
         assert!(pass.max_depth(&fr.shape, &fr.end, &x) <= 1e-9);
+        let x = x.to_vec();
         // Carried ahead of the rod: where the rod's axis meets the face (the
         // middle of the diagonal 0-3), the face is a radius in front of it.
         let mid = (x[0] + x[3]) / 2.0;
@@ -1348,22 +1213,24 @@ mod tests {
         let mut v = vec![DVec3::ZERO; x.len()];
         let (mut moved, mut claims, mut tile_claims) = (0, 0, 0);
         for step in 0..260 {
-            let x0 = x.clone();
+            let x0 = Coords::from(&x[..]);
             for (p, &wi) in x.iter_mut().zip(&w) {
                 p.y -= 1e-3 * wi;
             }
             let before = x.clone();
-            let (mut xb, mut vb) = (x.clone(), v.clone());
+            let mut xc = Coords::from(&x[..]);
+            let (mut xb, mut vb) = (xc.clone(), v.clone());
             let mut fresh = FacePass::new(&f);
             fresh.set_certificates(false);
-            kept.begin_step(Some(&x0), &x);
+            kept.begin_step(Some(&x0), &xc);
             fresh.begin_step(Some(&x0), &xb);
             for (k, c) in colliders(step).iter().enumerate() {
-                moved += kept.apply_in_step(k, c, &c.start, &c.end, 1e-3, &x0, &mut x, &mut v, &w);
+                moved += kept.apply_in_step(k, c, &c.start, &c.end, 1e-3, &x0, &mut xc, &mut v, &w);
                 fresh.apply_in_step(k, c, &c.start, &c.end, 1e-3, &x0, &mut xb, &mut vb, &w);
             }
             assert_eq!(fresh.skipped(), 0);
-            assert!(x == xb && v == vb, "step {step}: the certificates changed the result");
+            x = xc.to_vec();
+            assert!(x == xb.to_vec() && v == vb, "step {step}: the certificates changed the result");
             // What a certificate claims for the first collider (whose pass
             // sees the positions before any correction) is at most the exact
             // clearance of the triangle there.
@@ -1387,7 +1254,7 @@ mod tests {
         assert!(tile_claims > 2_000 && claims > 20_000, "{claims} claims checked, {tile_claims} of them a tile's");
     }
 
-    fn pass_depth(f: &Fabric, fr: &ColliderFrame, x: &[DVec3]) -> f64 {
+    fn pass_depth(f: &Fabric, fr: &ColliderFrame, x: &Coords) -> f64 {
         FacePass::new(f).max_depth(&fr.shape, &fr.end, x)
     }
 
@@ -1397,10 +1264,10 @@ mod tests {
         let c = DVec3::new(0.0, -0.25, 0.0);
         let fr = frame(Shape::Sphere { radius: 0.3 }, ShapeKind::Sphere, c, c);
         let x0: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
-        let (mut x, mut v) = (x0.clone(), vec![DVec3::ZERO; 4]);
+        let (x0, mut x, mut v) = (Coords::from(&x0[..]), Coords::from(&x0[..]), vec![DVec3::ZERO; 4]);
         let w = [0.0, 1.0, 1.0, 1.0];
         FacePass::new(&f).apply(&fr, &fr.start, &fr.end, 1e-3, &x0, &mut x, &mut v, &w);
-        assert_eq!(x[0], x0[0]);
+        assert_eq!(x.get(0), x0.get(0));
         assert!(pass_depth(&f, &fr, &x) <= 1e-9);
         let rod = Shape::Capsule { a: DVec3::ZERO, b: DVec3::Y, radius: 0.01 };
         assert_eq!(face_samples(&rod, 0.005), 1);

@@ -25,6 +25,7 @@ mod cpu;
 mod error;
 mod export;
 mod fabric;
+mod face_sweep;
 mod faces;
 mod metrics;
 mod real;
@@ -48,6 +49,7 @@ pub use cpu::{
 pub use error::{SceneError, SolverError};
 pub use export::{vertex_normals, write_obj};
 pub use fabric::{Fabric, Family, SpringKind};
+pub use face_sweep::Coords;
 pub use faces::{
     face_samples, face_thickness, FacePass, FaceTopology, FACE_BISECTIONS, FACE_ITERATIONS, MAX_FACE_SAMPLES,
 };

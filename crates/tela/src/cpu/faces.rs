@@ -6,9 +6,10 @@
 use glam::DVec3;
 
 use super::contact::StepCollider;
-use super::simd::SimdLevel;
+use super::simd::{dispatch, SimdLevel};
 use super::soa::Compensated;
 use crate::fabric::Fabric;
+use crate::face_sweep::Coords;
 use crate::faces::FacePass;
 use crate::real::Real;
 
@@ -16,8 +17,8 @@ use crate::real::Real;
 pub struct FaceState {
     pass: FacePass,
     /// Positions at the step's start, after it, and velocities after it, in f64.
-    x0: Vec<DVec3>,
-    x: Vec<DVec3>,
+    x0: Coords,
+    x: Coords,
     v: Vec<DVec3>,
     /// Inverse-mass weights: 1 free, 0 pinned (every free point has the same mass).
     w: Vec<f64>,
@@ -31,17 +32,23 @@ pub struct FaceState {
     x_is_state: bool,
     /// The vertices the last step's passes wrote to the state (some twice).
     written: Vec<u32>,
+    /// The SIMD level of the per vertex loops.
+    simd: SimdLevel,
 }
 
-fn read<T: Real>(c: &Compensated<T>, out: &mut [DVec3]) {
-    for (p, o) in out.iter_mut().enumerate() {
-        *o = DVec3::new(
-            c.hi.c[0][p].f64() + c.lo.c[0][p].f64(),
-            c.hi.c[1][p].f64() + c.lo.c[1][p].f64(),
-            c.hi.c[2][p].f64() + c.lo.c[2][p].f64(),
-        );
+#[inline(always)]
+fn read_all<T: Real>(c: &Compensated<T>, out: &mut Coords) {
+    for ((o, hi), lo) in out.c.iter_mut().zip(&c.hi.c).zip(&c.lo.c) {
+        for ((o, &h), &l) in o.iter_mut().zip(hi.iter()).zip(lo.iter()) {
+            *o = h.f64() + l.f64();
+        }
     }
 }
+
+dispatch!(
+    /// The state's positions in f64, as wide as the SIMD level allows.
+    fn read<T: Real>(c: &Compensated<T>, out: &mut Coords) => read_all
+);
 
 fn read_one<T: Real>(c: &Compensated<T>, i: usize) -> DVec3 {
     DVec3::new(
@@ -68,9 +75,10 @@ impl FaceState {
         pass.set_certificates(certificates);
         pass.set_simd(simd);
         Self {
+            simd,
             pass,
-            x0: vec![DVec3::ZERO; n],
-            x: vec![DVec3::ZERO; n],
+            x0: Coords::zeros(n),
+            x: Coords::zeros(n),
             v: vec![DVec3::ZERO; n],
             w: fabric.inv_mass.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect(),
             swept: Vec::new(),
@@ -96,7 +104,7 @@ impl FaceState {
             if self.x_is_state {
                 std::mem::swap(&mut self.x0, &mut self.x);
             } else {
-                read(pos, &mut self.x0);
+                read(self.simd, pos, &mut self.x0);
             }
         }
         self.x_is_state = false;
@@ -117,8 +125,8 @@ impl FaceState {
         if !faces && !self.track {
             return false;
         }
-        read(pos, &mut self.x);
-        self.pass.begin_step(faces.then_some(&self.x0[..]), &self.x);
+        read(self.simd, pos, &mut self.x);
+        self.pass.begin_step(faces.then_some(&self.x0), &self.x);
         let mut changed = false;
         for (slot, c) in colliders.iter().enumerate().filter(|(_, c)| c.frame.contact.faces) {
             let moved = self.pass.find_in_step(slot, &c.frame.shape, &c.start, &c.end, &self.x0, &self.x, &self.w);
@@ -133,7 +141,7 @@ impl FaceState {
             self.pass.respond(&c.frame, &c.start, &c.end, c.dt, &mut self.x, &mut self.v);
             for &i in self.pass.moved_vertices() {
                 let i = i as usize;
-                write(pos, i, self.x[i]);
+                write(pos, i, self.x.get(i));
                 write(vel, i, self.v[i]);
             }
             self.written.extend_from_slice(self.pass.moved_vertices());
@@ -147,7 +155,7 @@ impl FaceState {
         }
         // What the state now holds: the two-float rounding of the pass's values.
         for &i in &self.written {
-            self.x[i as usize] = read_one(pos, i as usize);
+            self.x.set(i as usize, read_one(pos, i as usize));
         }
         self.x_is_state = true;
         changed

@@ -1,0 +1,257 @@
+//! The per-vertex sweep of a face pass step (`crate::faces`): the world box
+//! of each culling tile's positions, grown so that it holds where they
+//! started the step too, and the motion bounds of the clearance certificates.
+//!
+//! Positions are kept as three coordinate arrays ([`Coords`]), so that the
+//! loops over every vertex run as wide as the SIMD level allows: first per
+//! vertex (how far it moved), then per tile row down the columns (min and
+//! max of a column's vertices in the row), then per tile across its columns.
+//! Min and max are exact, so the boxes do not depend on the order.
+
+use glam::DVec3;
+
+use crate::cpu::SimdLevel;
+
+/// Positions as three coordinate arrays (x, y and z).
+#[derive(Debug, Clone, Default)]
+pub struct Coords {
+    /// The x, y and z of every point.
+    pub c: [Vec<f64>; 3],
+}
+
+impl Coords {
+    /// `n` points at the origin.
+    pub fn zeros(n: usize) -> Self {
+        Self { c: std::array::from_fn(|_| vec![0.0; n]) }
+    }
+
+    /// How many points.
+    pub fn len(&self) -> usize {
+        self.c[0].len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Point `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> DVec3 {
+        DVec3::new(self.c[0][i], self.c[1][i], self.c[2][i])
+    }
+
+    /// Sets point `i`.
+    #[inline]
+    pub fn set(&mut self, i: usize, p: DVec3) {
+        (self.c[0][i], self.c[1][i], self.c[2][i]) = (p.x, p.y, p.z);
+    }
+
+    /// Takes `o`'s points (as many).
+    pub fn copy_from(&mut self, o: &Coords) {
+        self.c.iter_mut().zip(&o.c).for_each(|(a, b)| a.copy_from_slice(b));
+    }
+
+    /// The points, one by one.
+    pub fn to_vec(&self) -> Vec<DVec3> {
+        (0..self.len()).map(|i| self.get(i)).collect()
+    }
+}
+
+impl From<&[DVec3]> for Coords {
+    fn from(p: &[DVec3]) -> Self {
+        Self { c: std::array::from_fn(|d| p.iter().map(|v| v[d]).collect()) }
+    }
+}
+
+/// What a step's sweep works out per vertex besides the boxes: nothing, the
+/// spread alone (how far, in the 1-norm, a vertex moved from `x0`), or with
+/// certificates in a chain of steps also the motion bound
+/// (`l1(x0 - after) + spread`, into `motion`), taking `x` as the new `after`.
+pub enum Sweep<'a> {
+    Still,
+    Spread { x0: &'a Coords },
+    Chain { x0: &'a Coords, after: &'a mut Coords, motion: &'a mut [f64] },
+}
+
+/// The grid and its tiles: vertices per row, rows, cells per tile side, tile columns.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    pub nx: usize,
+    pub rows: usize,
+    pub tile: usize,
+    pub cols: usize,
+}
+
+/// Scratch of the sweep: per vertex its spread, per vertex column of a tile
+/// row the extremes of its coordinates, largest spread and motion bound.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    spread: Vec<f64>,
+    lo: [Vec<f64>; 3],
+    hi: [Vec<f64>; 3],
+    g: Vec<f64>,
+    most: Vec<f64>,
+}
+
+/// `if a < b { a } else { b }` and the like: one instruction a lane, where
+/// `f64::min` also has to pick the non-NaN operand; nothing reads the NaNs
+/// of a blown-up cloth's boxes.
+#[inline(always)]
+fn lt_min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+#[inline(always)]
+fn gt_max(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `out[k] = f(out[k], row[k])` over a row.
+#[inline(always)]
+fn fold_row(out: &mut [f64], row: &[f64], f: impl Fn(f64, f64) -> f64) {
+    for (o, &r) in out.iter_mut().zip(row) {
+        *o = f(*o, r);
+    }
+}
+
+/// The tile boxes of `x` (and, with [`Sweep`] other than `Still`, of where
+/// its vertices started) into `boxes`, and each tile's largest motion bound
+/// into `motion` (infinite without a chain). Tile `(tr, c)` holds vertex rows
+/// `tile tr..=tile (tr + 1)` and columns `tile c..=tile (c + 1)` (the last
+/// ones end at the cloth's edge).
+#[inline(always)]
+fn sweep(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], sw: Sweep, s: &mut Scratch) {
+    let n = x.len();
+    s.spread.resize(n, 0.0);
+    // Per vertex.
+    let vertex_motion: Option<&[f64]> = match sw {
+        Sweep::Still => {
+            s.spread.fill(0.0);
+            None
+        }
+        Sweep::Spread { x0 } => {
+            let [px, py, pz] = &x.c;
+            let [qx, qy, qz] = &x0.c;
+            for (((((o, &a), &b), &c), &d), (&e, &f)) in
+                s.spread.iter_mut().zip(px).zip(py).zip(pz).zip(qx).zip(qy.iter().zip(qz))
+            {
+                *o = (a - d).abs() + (b - e).abs() + (c - f).abs();
+            }
+            None
+        }
+        Sweep::Chain { x0, after, motion: m } => {
+            let [px, py, pz] = &x.c;
+            let [qx, qy, qz] = &x0.c;
+            for (((((o, &a), &b), &c), &d), (&e, &f)) in
+                s.spread.iter_mut().zip(px).zip(py).zip(pz).zip(qx).zip(qy.iter().zip(qz))
+            {
+                *o = (a - d).abs() + (b - e).abs() + (c - f).abs();
+            }
+            let [ax, ay, az] = &after.c;
+            for (((((m, &sp), &d), &e), &f), ((&a, &b), &c)) in
+                m.iter_mut().zip(&s.spread).zip(qx).zip(qy).zip(qz).zip(ax.iter().zip(ay).zip(az))
+            {
+                *m = (d - a).abs() + (e - b).abs() + (f - c).abs() + sp;
+            }
+            after.copy_from(x);
+            Some(&m[..])
+        }
+    };
+    if g.cols == 0 {
+        return;
+    }
+    let nx = g.nx;
+    for v in s.lo.iter_mut().chain(s.hi.iter_mut()) {
+        v.resize(nx, 0.0);
+    }
+    s.g.resize(nx, 0.0);
+    s.most.resize(nx, 0.0);
+    let tile_rows = boxes.chunks_mut(g.cols).zip(motion.chunks_mut(g.cols));
+    for (tr, (boxes, motion)) in tile_rows.enumerate() {
+        // Down the columns, over the tile row's vertex rows.
+        let first = tr * g.tile;
+        let last = ((tr + 1) * g.tile).min(g.rows - 1);
+        let row = |r: usize| r * nx..(r + 1) * nx;
+        for d in 0..3 {
+            s.lo[d].copy_from_slice(&x.c[d][row(first)]);
+            s.hi[d].copy_from_slice(&x.c[d][row(first)]);
+        }
+        s.g.copy_from_slice(&s.spread[row(first)]);
+        match vertex_motion {
+            Some(m) => s.most.copy_from_slice(&m[row(first)]),
+            None => s.most.fill(f64::INFINITY),
+        }
+        for r in first + 1..=last {
+            for d in 0..3 {
+                fold_row(&mut s.lo[d], &x.c[d][row(r)], lt_min);
+                fold_row(&mut s.hi[d], &x.c[d][row(r)], gt_max);
+            }
+            fold_row(&mut s.g, &s.spread[row(r)], gt_max);
+            if let Some(m) = vertex_motion {
+                fold_row(&mut s.most, &m[row(r)], gt_max);
+            }
+        }
+        // Across the tile's columns.
+        for (c, (b, m)) in boxes.iter_mut().zip(motion).enumerate() {
+            let (a, e) = (c * g.tile, ((c + 1) * g.tile).min(nx - 1));
+            let at = |v: &[f64; 3]| DVec3::from_array(*v);
+            let (mut lo, mut hi) = ([s.lo[0][a], s.lo[1][a], s.lo[2][a]], [s.hi[0][a], s.hi[1][a], s.hi[2][a]]);
+            let (mut grow, mut most) = (s.g[a], s.most[a]);
+            for j in a + 1..=e {
+                for d in 0..3 {
+                    lo[d] = lt_min(lo[d], s.lo[d][j]);
+                    hi[d] = gt_max(hi[d], s.hi[d][j]);
+                }
+                grow = gt_max(grow, s.g[j]);
+                most = gt_max(most, s.most[j]);
+            }
+            let (lo, hi) = (at(&lo), at(&hi));
+            // Padded by the rounding of the spread (relative, a few ulps) and
+            // of the subtraction (of the coordinates' size), so that the box
+            // holds the true start positions, not only rounded ones.
+            let pad = DVec3::splat(grow * (1.0 + 8.0 * f64::EPSILON)) + lo.abs().max(hi.abs()) * (4.0 * f64::EPSILON);
+            *b = (lo - pad, hi + pad);
+            *m = most;
+        }
+    }
+}
+
+/// [`sweep`] compiled for a SIMD level (its loops over vertices run as wide
+/// as the level allows): the same operations in the same order, so the same
+/// bits at every level.
+pub fn sweep_at(
+    simd: SimdLevel,
+    x: &Coords,
+    g: Grid,
+    boxes: &mut [(DVec3, DVec3)],
+    motion: &mut [f64],
+    sw: Sweep,
+    s: &mut Scratch,
+) {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn avx2(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], sw: Sweep, s: &mut Scratch) {
+        sweep(x, g, boxes, motion, sw, s)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+    fn avx512(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], sw: Sweep, s: &mut Scratch) {
+        sweep(x, g, boxes, motion, sw, s)
+    }
+    match simd {
+        // SAFETY: a level is only set where `SimdLevel::available` detected its features.
+        #[cfg(target_arch = "x86_64")]
+        SimdLevel::Avx2 => unsafe { avx2(x, g, boxes, motion, sw, s) },
+        #[cfg(target_arch = "x86_64")]
+        SimdLevel::Avx512 => unsafe { avx512(x, g, boxes, motion, sw, s) },
+        _ => sweep(x, g, boxes, motion, sw, s),
+    }
+}
