@@ -449,9 +449,9 @@ impl FacePass {
         &self.topo
     }
 
-    /// The tile boxes of a step: of `x`, and if `x0` is given grown per
-    /// vertex row stretch by the most (1-norm) any of its vertices moved from
-    /// `x0`, so that they hold `x0` too. One step's colliders share them
+    /// The tile boxes of a step (`crate::face_sweep`): of `x`, and if `x0`
+    /// is given grown per tile by the most (1-norm) any of its vertices moved
+    /// from `x0`, so that they hold `x0` too. One step's colliders share them
     /// ([`FacePass::apply_in_step`] grows them by the vertices it moves, so
     /// that they keep holding every position).
     pub fn begin_step(&mut self, x0: Option<&Coords>, x: &Coords) {
