@@ -255,3 +255,56 @@ pub fn sweep_at(
         _ => sweep(x, g, boxes, motion, sw, s),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Scattered positions of an `nx x ny` grid.
+    fn grid(nx: usize, ny: usize, k: f64) -> Coords {
+        let p: Vec<DVec3> = (0..nx * ny)
+            .map(|i| {
+                let t = (i as f64 * 0.37 + k).sin();
+                DVec3::new((i % nx) as f64 * 0.1 + t * 0.02, (t * 2.3).cos() * 0.05, (i / nx) as f64 * 0.1 - t * 0.01)
+            })
+            .collect();
+        Coords::from(&p[..])
+    }
+
+    #[test]
+    fn motion_bounds_are_each_tiles_largest_and_at_every_level_the_same() {
+        for (nx, ny) in [(2, 2), (5, 3), (9, 9), (33, 6)] {
+            let (tile, cols) = (4, (nx - 1usize).div_ceil(4));
+            let tiles = (ny - 1usize).div_ceil(4) * cols;
+            let g = Grid { nx, rows: ny, tile, cols };
+            let (x0, x, before) = (grid(nx, ny, 1.0), grid(nx, ny, 2.0), grid(nx, ny, 0.5));
+            let mut results = Vec::new();
+            for simd in SimdLevel::ALL.into_iter().filter(|l| l.available()) {
+                let (mut boxes, mut motion) = (vec![(DVec3::ZERO, DVec3::ZERO); tiles], vec![0.0; tiles]);
+                let (mut after, mut vertex) = (before.clone(), vec![0.0; nx * ny]);
+                let sw = Sweep::Chain { x0: &x0, after: &mut after, motion: &mut vertex };
+                sweep_at(simd, &x, g, &mut boxes, &mut motion, sw, &mut Scratch::default());
+                assert_eq!(after.to_vec(), x.to_vec(), "the new `after` is `x`");
+                for i in 0..nx * ny {
+                    let want =
+                        (x0.get(i) - before.get(i)).abs().element_sum() + (x.get(i) - x0.get(i)).abs().element_sum();
+                    assert_eq!(vertex[i], want, "vertex {i}");
+                }
+                for (k, &m) in motion.iter().enumerate() {
+                    let (tr, c) = (k / cols, k % cols);
+                    let rows = tr * tile..=((tr + 1) * tile).min(ny - 1);
+                    let most = rows
+                        .flat_map(|r| (c * tile..=((c + 1) * tile).min(nx - 1)).map(move |j| r * nx + j))
+                        .map(|i| vertex[i])
+                        .fold(0.0, f64::max);
+                    assert_eq!(m, most, "{nx} x {ny}, tile {k}");
+                }
+                let mut still = vec![0.0; tiles];
+                sweep_at(simd, &x, g, &mut boxes, &mut still, Sweep::Spread { x0: &x0 }, &mut Scratch::default());
+                assert!(still.iter().all(|m| m.is_infinite()), "no bound without a chain");
+                results.push((boxes, motion));
+            }
+            assert!(results.windows(2).all(|w| w[0] == w[1]), "every SIMD level gives the same boxes and bounds");
+        }
+    }
+}
