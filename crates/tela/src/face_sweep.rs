@@ -285,10 +285,10 @@ mod tests {
                 let sw = Sweep::Chain { x0: &x0, after: &mut after, motion: &mut vertex };
                 sweep_at(simd, &x, g, &mut boxes, &mut motion, sw, &mut Scratch::default());
                 assert_eq!(after.to_vec(), x.to_vec(), "the new `after` is `x`");
-                for i in 0..nx * ny {
+                for (i, &m) in vertex.iter().enumerate() {
                     let want =
                         (x0.get(i) - before.get(i)).abs().element_sum() + (x.get(i) - x0.get(i)).abs().element_sum();
-                    assert_eq!(vertex[i], want, "vertex {i}");
+                    assert_eq!(m, want, "vertex {i}");
                 }
                 for (k, &m) in motion.iter().enumerate() {
                     let (tr, c) = (k / cols, k % cols);
