@@ -122,6 +122,15 @@ fn fold_row(out: &mut [f64], row: &[f64], f: impl Fn(f64, f64) -> f64) {
     }
 }
 
+/// `out[k] = f(a[k], b[k])`: a tile row's first two vertex rows at once
+/// (where a copy of the first would be a call to `memcpy` per array).
+#[inline(always)]
+fn pair_rows(out: &mut [f64], a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64) {
+    for ((o, &a), &b) in out.iter_mut().zip(a).zip(b) {
+        *o = f(a, b);
+    }
+}
+
 /// The tile boxes of `x` (and, with [`Sweep`] other than `Still`, of where
 /// its vertices started) into `boxes`, and each tile's largest motion bound
 /// into `motion` (infinite without a chain). Tile `(tr, c)` holds vertex rows
@@ -176,20 +185,22 @@ fn sweep(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], 
     s.most.resize(nx, 0.0);
     let tile_rows = boxes.chunks_mut(g.cols).zip(motion.chunks_mut(g.cols));
     for (tr, (boxes, motion)) in tile_rows.enumerate() {
-        // Down the columns, over the tile row's vertex rows.
+        // Down the columns, over the tile row's vertex rows (at least two:
+        // a tile holds a cell).
         let first = tr * g.tile;
         let last = ((tr + 1) * g.tile).min(g.rows - 1);
         let row = |r: usize| r * nx..(r + 1) * nx;
         for d in 0..3 {
-            s.lo[d].copy_from_slice(&x.c[d][row(first)]);
-            s.hi[d].copy_from_slice(&x.c[d][row(first)]);
+            let (a, b) = (&x.c[d][row(first)], &x.c[d][row(first + 1)]);
+            pair_rows(&mut s.lo[d], a, b, lt_min);
+            pair_rows(&mut s.hi[d], a, b, gt_max);
         }
-        s.g.copy_from_slice(&s.spread[row(first)]);
+        pair_rows(&mut s.g, &s.spread[row(first)], &s.spread[row(first + 1)], gt_max);
         match vertex_motion {
-            Some(m) => s.most.copy_from_slice(&m[row(first)]),
+            Some(m) => pair_rows(&mut s.most, &m[row(first)], &m[row(first + 1)], gt_max),
             None => s.most.fill(f64::INFINITY),
         }
-        for r in first + 1..=last {
+        for r in first + 2..=last {
             for d in 0..3 {
                 fold_row(&mut s.lo[d], &x.c[d][row(r)], lt_min);
                 fold_row(&mut s.hi[d], &x.c[d][row(r)], gt_max);
