@@ -10,8 +10,6 @@
 
 use glam::DVec3;
 
-use crate::cpu::SimdLevel;
-
 /// Positions as three coordinate arrays (x, y and z).
 #[derive(Debug, Clone, Default)]
 pub struct Coords {
@@ -131,6 +129,15 @@ fn pair_rows(out: &mut [f64], a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64)
     }
 }
 
+/// `out[i] = |x_i - y_i|` in the 1-norm.
+#[inline(always)]
+fn l1_apart(x: &Coords, y: &Coords, out: &mut [f64]) {
+    let ([px, py, pz], [qx, qy, qz]) = (&x.c, &y.c);
+    for (((((o, &a), &b), &c), &d), (&e, &f)) in out.iter_mut().zip(px).zip(py).zip(pz).zip(qx).zip(qy.iter().zip(qz)) {
+        *o = (a - d).abs() + (b - e).abs() + (c - f).abs();
+    }
+}
+
 /// The tile boxes of `x` (and, with [`Sweep`] other than `Still`, of where
 /// its vertices started) into `boxes`, and each tile's largest motion bound
 /// into `motion` (infinite without a chain). Tile `(tr, c)` holds vertex rows
@@ -147,23 +154,12 @@ fn sweep(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], 
             None
         }
         Sweep::Spread { x0 } => {
-            let [px, py, pz] = &x.c;
-            let [qx, qy, qz] = &x0.c;
-            for (((((o, &a), &b), &c), &d), (&e, &f)) in
-                s.spread.iter_mut().zip(px).zip(py).zip(pz).zip(qx).zip(qy.iter().zip(qz))
-            {
-                *o = (a - d).abs() + (b - e).abs() + (c - f).abs();
-            }
+            l1_apart(x, x0, &mut s.spread);
             None
         }
         Sweep::Chain { x0, after, motion: m } => {
-            let [px, py, pz] = &x.c;
+            l1_apart(x, x0, &mut s.spread);
             let [qx, qy, qz] = &x0.c;
-            for (((((o, &a), &b), &c), &d), (&e, &f)) in
-                s.spread.iter_mut().zip(px).zip(py).zip(pz).zip(qx).zip(qy.iter().zip(qz))
-            {
-                *o = (a - d).abs() + (b - e).abs() + (c - f).abs();
-            }
             let [ax, ay, az] = &after.c;
             for (((((m, &sp), &d), &e), &f), ((&a, &b), &c)) in
                 m.iter_mut().zip(&s.spread).zip(qx).zip(qy).zip(qz).zip(ax.iter().zip(ay).zip(az))
@@ -235,41 +231,24 @@ fn sweep(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], 
     }
 }
 
-/// [`sweep`] compiled for a SIMD level (its loops over vertices run as wide
-/// as the level allows): the same operations in the same order, so the same
-/// bits at every level.
-pub fn sweep_at(
-    simd: SimdLevel,
-    x: &Coords,
-    g: Grid,
-    boxes: &mut [(DVec3, DVec3)],
-    motion: &mut [f64],
-    sw: Sweep,
-    s: &mut Scratch,
-) {
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn avx2(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], sw: Sweep, s: &mut Scratch) {
-        sweep(x, g, boxes, motion, sw, s)
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-    fn avx512(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], sw: Sweep, s: &mut Scratch) {
-        sweep(x, g, boxes, motion, sw, s)
-    }
-    match simd {
-        // SAFETY: a level is only set where `SimdLevel::available` detected its features.
-        #[cfg(target_arch = "x86_64")]
-        SimdLevel::Avx2 => unsafe { avx2(x, g, boxes, motion, sw, s) },
-        #[cfg(target_arch = "x86_64")]
-        SimdLevel::Avx512 => unsafe { avx512(x, g, boxes, motion, sw, s) },
-        _ => sweep(x, g, boxes, motion, sw, s),
-    }
+crate::cpu::dispatch! {
+    /// [`sweep`] compiled for a SIMD level (its loops over vertices run as
+    /// wide as the level allows): the same operations in the same order, so
+    /// the same bits at every level.
+    pub fn sweep_at(
+        x: &Coords,
+        g: Grid,
+        boxes: &mut [(DVec3, DVec3)],
+        motion: &mut [f64],
+        sw: Sweep,
+        s: &mut Scratch
+    ) => sweep
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cpu::SimdLevel;
 
     /// Scattered positions of an `nx x ny` grid.
     fn grid(nx: usize, ny: usize, k: f64) -> Coords {

@@ -41,6 +41,7 @@ use std::any::Any;
 use std::ops::Range;
 
 pub use denormals::{flush_subnormals_on_this_thread, flushes_subnormals};
+pub(crate) use simd::dispatch;
 pub use simd::SimdLevel;
 
 use chunks::Split;

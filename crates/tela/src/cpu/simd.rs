@@ -105,11 +105,12 @@ impl std::fmt::Display for SimdLevel {
 }
 
 /// Defines `$name` dispatching on a [`SimdLevel`] to copies of `$body`
-/// (an `#[inline(always)]` function) compiled with each level's features.
+/// (an `#[inline(always)]` function, generic over one type or not) compiled
+/// with each level's features.
 macro_rules! dispatch {
-    ($(#[$m:meta])* fn $name:ident<$t:ident: $bound:path>($($arg:ident: $ty:ty),*) => $body:ident) => {
+    ($(#[$m:meta])* $vis:vis fn $name:ident<$t:ident: $bound:path>($($arg:ident: $ty:ty),*) => $body:ident) => {
         $(#[$m])*
-        fn $name<$t: $bound>(simd: $crate::cpu::simd::SimdLevel, $($arg: $ty),*) {
+        $vis fn $name<$t: $bound>(simd: $crate::cpu::SimdLevel, $($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2,fma")]
             fn avx2<$t: $bound>($($arg: $ty),*) {
@@ -120,14 +121,33 @@ macro_rules! dispatch {
             fn avx512<$t: $bound>($($arg: $ty),*) {
                 $body($($arg),*)
             }
-            match simd {
-                // SAFETY: a level is only chosen where `SimdLevel::available` detected its features.
-                #[cfg(target_arch = "x86_64")]
-                $crate::cpu::simd::SimdLevel::Avx2 => unsafe { avx2($($arg),*) },
-                #[cfg(target_arch = "x86_64")]
-                $crate::cpu::simd::SimdLevel::Avx512 => unsafe { avx512($($arg),*) },
-                _ => $body($($arg),*),
+            $crate::cpu::dispatch!(@match simd, avx2, avx512, $body, $($arg),*)
+        }
+    };
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),*) => $body:ident) => {
+        $(#[$m])*
+        $vis fn $name(simd: $crate::cpu::SimdLevel, $($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,fma")]
+            fn avx2($($arg: $ty),*) {
+                $body($($arg),*)
             }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+            fn avx512($($arg: $ty),*) {
+                $body($($arg),*)
+            }
+            $crate::cpu::dispatch!(@match simd, avx2, avx512, $body, $($arg),*)
+        }
+    };
+    (@match $simd:ident, $avx2:ident, $avx512:ident, $body:ident, $($arg:ident),*) => {
+        match $simd {
+            // SAFETY: a level is only chosen where `SimdLevel::available` detected its features.
+            #[cfg(target_arch = "x86_64")]
+            $crate::cpu::SimdLevel::Avx2 => unsafe { $avx2($($arg),*) },
+            #[cfg(target_arch = "x86_64")]
+            $crate::cpu::SimdLevel::Avx512 => unsafe { $avx512($($arg),*) },
+            _ => $body($($arg),*),
         }
     };
 }
