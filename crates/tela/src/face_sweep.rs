@@ -112,20 +112,37 @@ fn gt_max(a: f64, b: f64) -> f64 {
     }
 }
 
-/// `out[k] = f(out[k], row[k])` over a row.
-#[inline(always)]
-fn fold_row(out: &mut [f64], row: &[f64], f: impl Fn(f64, f64) -> f64) {
-    for (o, &r) in out.iter_mut().zip(row) {
-        *o = f(*o, r);
-    }
-}
+/// Columns of a tile row that [`fold_rows`] keeps in registers at once.
+const FOLD_COLUMNS: usize = 8;
 
-/// `out[k] = f(a[k], b[k])`: a tile row's first two vertex rows at once
-/// (where a copy of the first would be a call to `memcpy` per array).
+/// `out[k] = f(...f(f(row_0[k], row_1[k]), row_2[k])..., row_last[k])` over
+/// the vertex rows `rows` of `src`, `nx` to a row: a chunk of
+/// columns at a time, folded in registers and stored once. Folding into `out`
+/// row by row (`*o = f(*o, r)`) lets the compiler make the select a masked
+/// store, which AMD's cores run many times slower than a store.
 #[inline(always)]
-fn pair_rows(out: &mut [f64], a: &[f64], b: &[f64], f: impl Fn(f64, f64) -> f64) {
-    for ((o, &a), &b) in out.iter_mut().zip(a).zip(b) {
-        *o = f(a, b);
+fn fold_rows(
+    out: &mut [f64],
+    src: &[f64],
+    nx: usize,
+    rows: std::ops::RangeInclusive<usize>,
+    f: impl Fn(f64, f64) -> f64,
+) {
+    let (first, last) = (*rows.start(), *rows.end());
+    let at = |r: usize, j: usize| &src[r * nx + j..];
+    let chunks = nx / FOLD_COLUMNS * FOLD_COLUMNS;
+    for j in (0..chunks).step_by(FOLD_COLUMNS) {
+        let mut acc: [f64; FOLD_COLUMNS] = std::array::from_fn(|l| at(first, j)[l]);
+        for r in first + 1..=last {
+            let row = &at(r, j)[..FOLD_COLUMNS];
+            for (a, &v) in acc.iter_mut().zip(row) {
+                *a = f(*a, v);
+            }
+        }
+        out[j..j + FOLD_COLUMNS].copy_from_slice(&acc);
+    }
+    for (j, o) in (chunks..nx).zip(&mut out[chunks..nx]) {
+        *o = (first + 1..=last).fold(src[first * nx + j], |a, r| f(a, src[r * nx + j]));
     }
 }
 
@@ -185,26 +202,14 @@ fn sweep(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], 
         // a tile holds a cell).
         let first = tr * g.tile;
         let last = ((tr + 1) * g.tile).min(g.rows - 1);
-        let row = |r: usize| r * nx..(r + 1) * nx;
         for d in 0..3 {
-            let (a, b) = (&x.c[d][row(first)], &x.c[d][row(first + 1)]);
-            pair_rows(&mut s.lo[d], a, b, lt_min);
-            pair_rows(&mut s.hi[d], a, b, gt_max);
+            fold_rows(&mut s.lo[d], &x.c[d], nx, first..=last, lt_min);
+            fold_rows(&mut s.hi[d], &x.c[d], nx, first..=last, gt_max);
         }
-        pair_rows(&mut s.g, &s.spread[row(first)], &s.spread[row(first + 1)], gt_max);
+        fold_rows(&mut s.g, &s.spread, nx, first..=last, gt_max);
         match vertex_motion {
-            Some(m) => pair_rows(&mut s.most, &m[row(first)], &m[row(first + 1)], gt_max),
+            Some(m) => fold_rows(&mut s.most, m, nx, first..=last, gt_max),
             None => s.most.fill(f64::INFINITY),
-        }
-        for r in first + 2..=last {
-            for d in 0..3 {
-                fold_row(&mut s.lo[d], &x.c[d][row(r)], lt_min);
-                fold_row(&mut s.hi[d], &x.c[d][row(r)], gt_max);
-            }
-            fold_row(&mut s.g, &s.spread[row(r)], gt_max);
-            if let Some(m) = vertex_motion {
-                fold_row(&mut s.most, &m[row(r)], gt_max);
-            }
         }
         // Across the tile's columns.
         for (c, (b, m)) in boxes.iter_mut().zip(motion).enumerate() {
