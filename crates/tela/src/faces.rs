@@ -596,6 +596,24 @@ impl FacePass {
         x: &Coords,
         w: &[f64],
     ) -> usize {
+        let mut moved = 0;
+        find_at(self.simd, self, slot, shape, start, end, x0, x, w, &mut moved);
+        moved
+    }
+
+    /// [`FacePass::find_in_step`]'s work, inlined into each SIMD level's copy.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn find_steps(
+        &mut self,
+        slot: usize,
+        shape: &Shape,
+        start: &Pose,
+        end: &Pose,
+        x0: &Coords,
+        x: &Coords,
+        w: &[f64],
+    ) -> usize {
         let shape = *shape;
         self.gather_candidates(&shape, end, pose_sweep(&shape, start, end), slot);
         self.moved_list.clear();
@@ -802,9 +820,9 @@ impl FacePass {
         }
     }
 
-    /// The SIMD level the per vertex sweep of a step runs at (default: the
-    /// baseline build), if this CPU has it ([`SimdLevel::available`]); every
-    /// level gives the same bits.
+    /// The SIMD level the per vertex sweep of a step and the triangle tests
+    /// run at (default: the baseline build), if this CPU has it
+    /// ([`SimdLevel::available`]); every level gives the same bits.
     pub fn set_simd(&mut self, simd: SimdLevel) {
         if simd.available() {
             self.simd = simd;
@@ -836,6 +854,7 @@ impl FacePass {
 
     /// Step 2 for triangle `t`: its record, and `hits` if it has a correction.
     /// Returns the clearance it certifies (0 if none).
+    #[inline(always)]
     fn test(&mut self, shape: &Shape, src: &Inputs, t: u32, first: bool, w: &[f64]) -> f64 {
         let tri = self.topo.triangles[t as usize];
         for i in tri {
@@ -887,6 +906,44 @@ impl FacePass {
     }
 }
 
+/// [`FacePass::find_steps`] with its result in `out`, for [`find_at`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn find_all(
+    pass: &mut FacePass,
+    slot: usize,
+    shape: &Shape,
+    start: &Pose,
+    end: &Pose,
+    x0: &Coords,
+    x: &Coords,
+    w: &[f64],
+    out: &mut usize,
+) {
+    *out = pass.find_steps(slot, shape, start, end, x0, x, w);
+}
+
+crate::cpu::dispatch! {
+    /// Steps 1-4 compiled for a SIMD level: the triangle tests stay scalar
+    /// f64, but with the level's instructions (three-operand forms, rounding
+    /// without a library call) they take about 11 % fewer instructions at
+    /// AVX2 (paper-static in contact). The same operations in the same
+    /// order, so the same bits at every level (Rust contracts nothing into
+    /// an FMA).
+    #[allow(clippy::too_many_arguments)]
+    fn find_at(
+        pass: &mut FacePass,
+        slot: usize,
+        shape: &Shape,
+        start: &Pose,
+        end: &Pose,
+        x0: &Coords,
+        x: &Coords,
+        w: &[f64],
+        out: &mut usize
+    ) => find_all
+}
+
 /// Whether a triangle with a vertex whose signed distance (less its motion)
 /// is `lo` cannot reach the surface: every point of it is within its longest
 /// edge of that vertex, and the sdf is 1-Lipschitz (so the largest of its
@@ -906,6 +963,7 @@ fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> Option
 /// Step 2 for one triangle: its correction, if any, and the clearance of `T1`
 /// it certifies (0 if none: see the module doc).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn correction(
     shape: &Shape,
     tri: [u32; 3],
@@ -1176,7 +1234,7 @@ mod tests {
         // box turned 30 degrees sliding along z and a capsule that turns,
         // through 260 steps:
         // one pass kept from step to step (certificates) against a new pass
-        // every step (none), the same bits at every step; and every clearance
+        // every step (none, and each SIMD level in turn), the same bits at every step; and every clearance
         // the first collider's triangles and tiles claim is at most the exact
         // one (leaving out either motion term of the bounds fails by step 14).
         let mut s = Scene::load("paper-static").unwrap();
@@ -1209,6 +1267,8 @@ mod tests {
         };
         let w: Vec<f64> = f.inv_mass.iter().map(|&m| if m > 0.0 { 1.0 } else { 0.0 }).collect();
         let mut kept = FacePass::new(&f);
+        kept.set_simd(SimdLevel::best());
+        let levels: Vec<SimdLevel> = SimdLevel::ALL.into_iter().filter(|l| l.available()).collect();
         let mut x: Vec<DVec3> = f.rest_positions.iter().map(|&p| DVec3::from_array(p)).collect();
         let mut v = vec![DVec3::ZERO; x.len()];
         let (mut moved, mut claims, mut tile_claims) = (0, 0, 0);
@@ -1222,6 +1282,8 @@ mod tests {
             let (mut xb, mut vb) = (xc.clone(), v.clone());
             let mut fresh = FacePass::new(&f);
             fresh.set_certificates(false);
+            // ... at every SIMD level in turn (the kept pass at the best).
+            fresh.set_simd(levels[step as usize % levels.len()]);
             kept.begin_step(Some(&x0), &xc);
             fresh.begin_step(Some(&x0), &xb);
             for (k, c) in colliders(step).iter().enumerate() {
