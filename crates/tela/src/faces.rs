@@ -305,10 +305,8 @@ pub struct FacePass {
     rows: usize,
     nx: usize,
     tile_cols: usize,
-    /// Per tile, whether the last gather took it, and for which collider slot
-    /// (`usize::MAX`: none, or the metric's).
+    /// Per tile, whether the last gather took it.
     tile_hit: Vec<bool>,
-    gathered: usize,
     vertex_tiles: Vec<[u32; 4]>,
     /// The current collider's candidate triangles and their vertices.
     cand: Vec<u32>,
@@ -403,7 +401,6 @@ impl FacePass {
             boxes,
             rows: ny,
             tile_hit,
-            gathered: usize::MAX,
             nx,
             tile_cols,
             vertex_tiles,
@@ -477,16 +474,16 @@ impl FacePass {
     /// Collects the candidate triangles of the tiles whose box may touch the
     /// collider, and their vertices. A box larger than its tile's positions
     /// only adds candidates, which the exact tests then find out of reach.
-    /// The same tiles for the same collider (`slot`) as the gather before
-    /// keep its lists and marks.
-    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64, slot: usize) {
-        let mut same = slot == self.gathered;
+    /// The same tiles as the gather before (of any collider, or the swept
+    /// metric's, which alternates with a collider's every step) keep its
+    /// lists and marks: they depend on the tiles alone.
+    fn gather_candidates(&mut self, shape: &Shape, end: &Pose, sweep: f64) {
+        let mut same = true;
         for (hit, &(lo, hi)) in self.tile_hit.iter_mut().zip(&self.boxes) {
             let now = box_may_touch(shape, end, sweep, lo, hi);
             same &= now == *hit;
             *hit = now;
         }
-        self.gathered = slot;
         if same {
             return;
         }
@@ -615,7 +612,7 @@ impl FacePass {
         w: &[f64],
     ) -> usize {
         let shape = *shape;
-        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end), slot);
+        self.gather_candidates(&shape, end, pose_sweep(&shape, start, end));
         self.moved_list.clear();
         if self.cand.is_empty() {
             return 0;
@@ -883,9 +880,18 @@ impl FacePass {
         self.max_depth_in_step(shape, pose, x)
     }
 
-    /// [`FacePass::max_depth`] with the tile boxes of the step (which hold `x`).
+    /// [`FacePass::max_depth`] with the tile boxes of the step (which hold
+    /// `x`), at the pass's SIMD level (as [`find_at`]).
     pub fn max_depth_in_step(&mut self, shape: &Shape, pose: &Pose, x: &Coords) -> f64 {
-        self.gather_candidates(shape, pose, 0.0, usize::MAX);
+        let mut deepest = 0.0;
+        depth_at(self.simd, self, shape, pose, x, &mut deepest);
+        deepest
+    }
+
+    /// [`FacePass::max_depth_in_step`]'s work, inlined into each SIMD level's copy.
+    #[inline(always)]
+    fn depth_steps(&mut self, shape: &Shape, pose: &Pose, x: &Coords) -> f64 {
+        self.gather_candidates(shape, pose, 0.0);
         for &i in &self.cand_vertices {
             let i = i as usize;
             self.p[i] = pose.inverse_apply(x.get(i));
@@ -942,6 +948,17 @@ crate::cpu::dispatch! {
         w: &[f64],
         out: &mut usize
     ) => find_all
+}
+
+/// [`FacePass::depth_steps`] with its result in `out`, for [`depth_at`].
+#[inline(always)]
+fn depth_all(pass: &mut FacePass, shape: &Shape, pose: &Pose, x: &Coords, out: &mut f64) {
+    *out = pass.depth_steps(shape, pose, x);
+}
+
+crate::cpu::dispatch! {
+    /// The swept metric's triangles compiled for a SIMD level, as [`find_at`].
+    fn depth_at(pass: &mut FacePass, shape: &Shape, pose: &Pose, x: &Coords, out: &mut f64) => depth_all
 }
 
 /// Whether a triangle with a vertex whose signed distance (less its motion)
