@@ -129,17 +129,20 @@ fn fold_rows(
     f: impl Fn(f64, f64) -> f64,
 ) {
     let (first, last) = (*rows.start(), *rows.end());
-    let at = |r: usize, j: usize| &src[r * nx + j..];
+    let block = &src[first * nx..(last + 1) * nx];
     let chunks = nx / FOLD_COLUMNS * FOLD_COLUMNS;
-    for j in (0..chunks).step_by(FOLD_COLUMNS) {
-        let mut acc: [f64; FOLD_COLUMNS] = std::array::from_fn(|l| at(first, j)[l]);
-        for r in first + 1..=last {
-            let row = &at(r, j)[..FOLD_COLUMNS];
-            for (a, &v) in acc.iter_mut().zip(row) {
+    for (j, o) in (0..chunks).step_by(FOLD_COLUMNS).zip(out.chunks_exact_mut(FOLD_COLUMNS)) {
+        let columns = |row: &[f64]| -> [f64; FOLD_COLUMNS] {
+            let c: &[f64; FOLD_COLUMNS] = row[j..j + FOLD_COLUMNS].try_into().expect("FOLD_COLUMNS wide");
+            *c
+        };
+        let mut acc = columns(block);
+        for row in block.chunks_exact(nx).skip(1) {
+            for (a, v) in acc.iter_mut().zip(columns(row)) {
                 *a = f(*a, v);
             }
         }
-        out[j..j + FOLD_COLUMNS].copy_from_slice(&acc);
+        o.copy_from_slice(&acc);
     }
     for (j, o) in (chunks..nx).zip(&mut out[chunks..nx]) {
         *o = (first + 1..=last).fold(src[first * nx + j], |a, r| f(a, src[r * nx + j]));
