@@ -63,9 +63,9 @@ impl From<&[DVec3]> for Coords {
 }
 
 /// What a step's sweep works out per vertex besides the boxes: nothing, the
-/// spread alone (how far, in the 1-norm, a vertex moved from `x0`), or with
-/// certificates in a chain of steps also the motion bound
-/// (`l1(x0 - after) + spread`, into `motion`), taking `x` as the new `after`.
+/// spread alone (a bound, [`reach`], on how far a vertex moved from `x0`), or
+/// with certificates in a chain of steps also the motion bound
+/// (`reach(x0 - after) + spread`, into `motion`), taking `x` as the new `after`.
 pub enum Sweep<'a> {
     Still,
     Spread { x0: &'a Coords },
@@ -149,12 +149,29 @@ fn fold_rows(
     }
 }
 
-/// `out[i] = |x_i - y_i|` in the 1-norm.
+/// A bound on the length of a vector from the absolute values of its
+/// components: half their sum plus half the largest. It is at least the
+/// length (for `a >= b, c`: `a (b + c) >= b^2 + c^2`) and at most 1.225 of
+/// it, where the 1-norm reaches sqrt 3 of it; it needs no square root, and a
+/// rotation does not change the length it bounds. A NaN stays NaN (the sum).
 #[inline(always)]
-fn l1_apart(x: &Coords, y: &Coords, out: &mut [f64]) {
+pub fn reach(a: f64, b: f64, c: f64) -> f64 {
+    (a + b + c + gt_max(gt_max(a, b), c)) * 0.5
+}
+
+/// [`reach`] of a vector.
+#[inline(always)]
+pub fn reach_of(v: DVec3) -> f64 {
+    let a = v.abs();
+    reach(a.x, a.y, a.z)
+}
+
+/// `out[i] = reach(x_i - y_i)`.
+#[inline(always)]
+fn reach_apart(x: &Coords, y: &Coords, out: &mut [f64]) {
     let ([px, py, pz], [qx, qy, qz]) = (&x.c, &y.c);
     for (((((o, &a), &b), &c), &d), (&e, &f)) in out.iter_mut().zip(px).zip(py).zip(pz).zip(qx).zip(qy.iter().zip(qz)) {
-        *o = (a - d).abs() + (b - e).abs() + (c - f).abs();
+        *o = reach((a - d).abs(), (b - e).abs(), (c - f).abs());
     }
 }
 
@@ -174,17 +191,17 @@ fn sweep(x: &Coords, g: Grid, boxes: &mut [(DVec3, DVec3)], motion: &mut [f64], 
             None
         }
         Sweep::Spread { x0 } => {
-            l1_apart(x, x0, &mut s.spread);
+            reach_apart(x, x0, &mut s.spread);
             None
         }
         Sweep::Chain { x0, after, motion: m } => {
-            l1_apart(x, x0, &mut s.spread);
+            reach_apart(x, x0, &mut s.spread);
             let [qx, qy, qz] = &x0.c;
             let [ax, ay, az] = &after.c;
             for (((((m, &sp), &d), &e), &f), ((&a, &b), &c)) in
                 m.iter_mut().zip(&s.spread).zip(qx).zip(qy).zip(qz).zip(ax.iter().zip(ay).zip(az))
             {
-                *m = (d - a).abs() + (e - b).abs() + (f - c).abs() + sp;
+                *m = reach((d - a).abs(), (e - b).abs(), (f - c).abs()) + sp;
             }
             after.copy_from(x);
             Some(&m[..])
@@ -284,8 +301,7 @@ mod tests {
                 sweep_at(simd, &x, g, &mut boxes, &mut motion, sw, &mut Scratch::default());
                 assert_eq!(after.to_vec(), x.to_vec(), "the new `after` is `x`");
                 for (i, &m) in vertex.iter().enumerate() {
-                    let want =
-                        (x0.get(i) - before.get(i)).abs().element_sum() + (x.get(i) - x0.get(i)).abs().element_sum();
+                    let want = reach_of(x0.get(i) - before.get(i)) + reach_of(x.get(i) - x0.get(i));
                     assert_eq!(m, want, "vertex {i}");
                 }
                 for (k, &m) in motion.iter().enumerate() {

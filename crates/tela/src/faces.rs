@@ -82,14 +82,15 @@
 //! bound `sdf - D - longest edge` that let it skip 2.1), less a rounding
 //! margin of 1e-8 of the coordinates' size, the triangle keeps `m` as what is
 //! left. Each step then takes from it a bound on how far its vertices can
-//! have moved relative to the collider since the test before, in the 1-norm
-//! (at least the distance): per vertex, in world space, `|x0 - y| + |x - x0|`
-//! with `y` its position after the last step's point response (so the face
-//! corrections made after a test, and any change of the state between steps,
-//! count), plus the collider's translation since its last pose, `|E - E'| +
-//! |S - E'|` (`E'` the end pose of the step before); for a turned collider
-//! the sum is scaled by sqrt 3 (a rotation changes a 1-norm by at most that);
-//! while the collider turns, nothing is skipped. A collider seeing
+//! have moved relative to the collider since the test before, each distance
+//! bounded by [`reach`](crate::face_sweep::reach) (half the 1-norm plus half the largest component: at
+//! least the distance, in any frame, since a rotation keeps distances): per
+//! vertex, in world space, `|x0 - y| + |x - x0|` with `y` its position after
+//! the last step's point response (so the face corrections made after a
+//! test, and any change of the state between steps, count), plus the
+//! collider's translation since its last pose, `|E - E'| + |S - E'|` (`E'`
+//! the end pose of the step before); while the collider turns, nothing is
+//! skipped. A collider seeing
 //! positions that earlier colliders of the step corrected adds those
 //! corrections at both ends. While what is left stays positive, every point of
 //! every position 2.2 or 2.3 would test is closer than `m` to `T1`, so outside
@@ -114,7 +115,7 @@ use glam::DVec3;
 use crate::colliders::{contact_velocity, ColliderFrame, Pose, SKIN_M};
 use crate::cpu::SimdLevel;
 use crate::fabric::Fabric;
-use crate::face_sweep::{sweep_at, Coords, Grid, Scratch, Sweep};
+use crate::face_sweep::{reach_of, sweep_at, Coords, Grid, Scratch, Sweep};
 use crate::shapes::Shape;
 
 /// Jacobi iterations at most (step 4).
@@ -136,8 +137,6 @@ const CORE_M: f64 = 1e-12;
 const MAX_CERTIFIED: usize = 1 << 23;
 /// Rounding margin of a certified clearance, relative to the coordinates' size.
 const CERT_MARGIN: f64 = 1e-8;
-/// At least sqrt 3: how much a rotation can stretch a 1-norm.
-const TURNED_L1: f64 = 1.7321;
 
 /// How thick the collider is for the sampling of step 2.2, in m.
 pub fn face_thickness(shape: &Shape) -> f64 {
@@ -262,15 +261,10 @@ impl Certificates {
     }
 }
 
-/// The 1-norm.
-fn l1(v: DVec3) -> f64 {
-    v.abs().element_sum()
-}
-
-/// How far (1-norm) the corrections of earlier colliders of the step moved
+/// How far ([`reach`](crate::face_sweep::reach)) the corrections of earlier colliders of the step moved
 /// the triangle's vertices from `after`, the point response's positions.
 fn corrected_by(tri: [u32; 3], x: &Coords, after: &Coords) -> f64 {
-    tri.map(|i| l1(x.get(i as usize) - after.get(i as usize))).into_iter().fold(0.0, f64::max)
+    tri.map(|i| reach_of(x.get(i as usize) - after.get(i as usize))).into_iter().fold(0.0, f64::max)
 }
 
 /// What step 1 reads, for the vertices a test needs.
@@ -337,7 +331,7 @@ pub struct FacePass {
     /// Scratch of the per vertex sweep, and the SIMD level it runs at.
     scratch: Scratch,
     simd: SimdLevel,
-    /// Per vertex, how far (1-norm) this pass's corrections moved it so far;
+    /// Per vertex, how far ([`reach`](crate::face_sweep::reach)) this pass's corrections moved it so far;
     /// the vertices moved, in the order they first moved.
     nudge: Vec<f64>,
     moved_list: Vec<u32>,
@@ -447,7 +441,7 @@ impl FacePass {
     }
 
     /// The tile boxes of a step (`crate::face_sweep`): of `x`, and if `x0`
-    /// is given grown per tile by the most (1-norm) any of its vertices moved
+    /// is given grown per tile by the most ([`reach`](crate::face_sweep::reach)) any of its vertices moved
     /// from `x0`, so that they hold `x0` too. One step's colliders share them
     /// ([`FacePass::apply_in_step`] grows them by the vertices it moves, so
     /// that they keep holding every position).
@@ -625,9 +619,8 @@ impl FacePass {
         // The bound's collider terms for skipping (see the module doc), if it may.
         let skip = certs.as_ref().and_then(|c| {
             let still = c.step + 1 == step && start.rotation == end.rotation && end.rotation == c.end.rotation;
-            let scale = if end.is_unrotated() { 1.0 } else { TURNED_L1 };
-            let slide = l1(end.t() - c.end.t()) + l1(start.t() - c.end.t());
-            still.then_some((scale, slide))
+            let slide = reach_of(end.t() - c.end.t()) + reach_of(start.t() - c.end.t());
+            still.then_some(slide)
         });
         let earlier = self.corrected;
         let src = Inputs { start, end, x0, x };
@@ -649,14 +642,14 @@ impl FacePass {
                 // certificate does; the rest are tested, in candidate order.
                 self.to_test.clear();
                 match (certs.as_mut(), skip) {
-                    (Some(c), Some((scale, slide))) => {
+                    (Some(c), Some(slide)) => {
                         let (tris, motion, after) = (&self.topo.triangles, &self.motion, &self.after);
                         for (k, tile) in self.tiles.iter().enumerate() {
                             if !self.tile_hit[k] {
                                 continue;
                             }
                             if !earlier && c.tile_step[k] + 1 == step {
-                                let left = c.tile_left[k] - scale * (self.tile_motion[k] + slide);
+                                let left = c.tile_left[k] - (self.tile_motion[k] + slide);
                                 if left > 0.0 {
                                     c.tile_left[k] = left;
                                     c.tile_step[k] = step;
@@ -670,9 +663,8 @@ impl FacePass {
                                 let [i, j, l] = tris[tu].map(|i| i as usize);
                                 let before = if earlier { corrected_by(tris[tu], src.x, after) } else { 0.0 };
                                 let was = c.left_at(tu, k, step - 1);
-                                let left =
-                                    was.unwrap_or(0.0) - scale * (motion[i].max(motion[j]).max(motion[l]) + slide);
-                                if was.is_some() && left - scale * before > 0.0 {
+                                let left = was.unwrap_or(0.0) - (motion[i].max(motion[j]).max(motion[l]) + slide);
+                                if was.is_some() && left - before > 0.0 {
                                     c.left[tu] = left;
                                     c.left_step[tu] = step;
                                     self.skipped += 1;
@@ -684,14 +676,13 @@ impl FacePass {
                     }
                     _ => self.to_test.extend_from_slice(&self.cand),
                 }
-                let scale = skip.map_or(TURNED_L1, |s| s.0);
                 for k in 0..self.to_test.len() {
                     let t = self.to_test[k];
                     let clear = self.test(&shape, &src, t, true, w);
                     let Some(c) = certs.as_mut() else { continue };
                     let tu = t as usize;
                     let before = if earlier { corrected_by(self.topo.triangles[tu], src.x, &self.after) } else { 0.0 };
-                    let clear = clear - scale * before;
+                    let clear = clear - before;
                     if clear > 0.0 {
                         c.left[tu] = clear;
                         c.left_step[tu] = step;
@@ -772,7 +763,7 @@ impl FacePass {
                     }
                     if let Some((_, d, n)) = best {
                         self.p[i] += d;
-                        self.nudge[i] += d.abs().element_sum();
+                        self.nudge[i] += reach_of(d);
                         self.sdf[i] = shape.sdf(self.p[i]);
                         self.ready[i] = self.pass;
                         self.normal[i] = n;
