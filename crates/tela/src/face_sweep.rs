@@ -287,6 +287,23 @@ mod tests {
     }
 
     #[test]
+    fn reach_bounds_the_length_from_above_within_sqrt_three_halves() {
+        let mut worst: f64 = 1.0;
+        for i in 0..20_000 {
+            let t = i as f64;
+            let v = DVec3::new((t * 0.61).sin(), (t * 1.37).cos(), (t * 2.11).sin() * (t * 0.05).cos());
+            let (r, l) = (reach_of(v), v.length());
+            assert!(r >= l, "{v}: reach {r} < length {l}");
+            worst = worst.max(r / l);
+        }
+        assert!(worst <= 1.5f64.sqrt() + 1e-12, "reach reached {worst} of the length");
+        // The worst direction, (1, 1/2, 1/2), and an axis, exact.
+        assert!((reach_of(DVec3::new(1.0, 0.5, -0.5)) / 1.5f64.sqrt() - 1.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(reach_of(DVec3::new(0.0, -3.0, 0.0)), 3.0);
+        assert!(reach(f64::NAN, 1.0, 2.0).is_nan());
+    }
+
+    #[test]
     fn motion_bounds_are_each_tiles_largest_and_at_every_level_the_same() {
         for (nx, ny) in [(2, 2), (5, 3), (9, 9), (33, 6)] {
             let (tile, cols) = (4, (nx - 1usize).div_ceil(4));
