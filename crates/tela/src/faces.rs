@@ -441,8 +441,9 @@ impl FacePass {
     }
 
     /// The tile boxes of a step (`crate::face_sweep`): of `x`, and if `x0`
-    /// is given grown per tile by the most ([`reach`](crate::face_sweep::reach)) any of its vertices moved
-    /// from `x0`, so that they hold `x0` too. One step's colliders share them
+    /// is given grown per tile by the most any of its vertices moved from
+    /// `x0` (a bound on the distance, `face_sweep::reach`), so that they
+    /// hold `x0` too. One step's colliders share them
     /// ([`FacePass::apply_in_step`] grows them by the vertices it moves, so
     /// that they keep holding every position).
     pub fn begin_step(&mut self, x0: Option<&Coords>, x: &Coords) {
@@ -575,7 +576,8 @@ impl FacePass {
     }
 
     /// Steps 1-4 of [`FacePass::apply_in_step`]: the vertices to move
-    /// ([`FacePass::moved_vertices`]), and how many.
+    /// ([`FacePass::moved_vertices`]), and how many; compiled for the pass's
+    /// SIMD level ([`FacePass::set_simd`]).
     #[allow(clippy::too_many_arguments)]
     pub fn find_in_step(
         &mut self,
@@ -872,7 +874,7 @@ impl FacePass {
     }
 
     /// [`FacePass::max_depth`] with the tile boxes of the step (which hold
-    /// `x`), at the pass's SIMD level (as [`find_at`]).
+    /// `x`), at the pass's SIMD level (as [`FacePass::find_in_step`]).
     pub fn max_depth_in_step(&mut self, shape: &Shape, pose: &Pose, x: &Coords) -> f64 {
         let mut deepest = 0.0;
         depth_at(self.simd, self, shape, pose, x, &mut deepest);
