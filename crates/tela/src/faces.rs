@@ -594,7 +594,8 @@ impl FacePass {
         moved
     }
 
-    /// [`FacePass::find_in_step`]'s work, inlined into each SIMD level's copy.
+    /// [`FacePass::find_in_step`]'s work, inlined into each SIMD level's
+    /// copy ([`find_at`]), with its result in `out`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn find_steps(
@@ -606,12 +607,14 @@ impl FacePass {
         x0: &Coords,
         x: &Coords,
         w: &[f64],
-    ) -> usize {
+        out: &mut usize,
+    ) {
         let shape = *shape;
         self.gather_candidates(&shape, end, pose_sweep(&shape, start, end));
         self.moved_list.clear();
+        *out = 0;
         if self.cand.is_empty() {
-            return 0;
+            return;
         }
         let step = self.step;
         // Certificates need this step's motion bounds (`begin_step` with `x0`).
@@ -787,7 +790,7 @@ impl FacePass {
             c.step = step;
             self.certs[slot] = Some(c);
         }
-        moved
+        *out = moved;
     }
 
     /// Step 5 for the vertices [`FacePass::find_in_step`] moved (`v` need
@@ -881,9 +884,10 @@ impl FacePass {
         deepest
     }
 
-    /// [`FacePass::max_depth_in_step`]'s work, inlined into each SIMD level's copy.
+    /// [`FacePass::max_depth_in_step`]'s work, inlined into each SIMD
+    /// level's copy ([`depth_at`]), with its result in `out`.
     #[inline(always)]
-    fn depth_steps(&mut self, shape: &Shape, pose: &Pose, x: &Coords) -> f64 {
+    fn depth_steps(&mut self, shape: &Shape, pose: &Pose, x: &Coords, out: &mut f64) {
         self.gather_candidates(shape, pose, 0.0);
         for &i in &self.cand_vertices {
             let i = i as usize;
@@ -901,25 +905,8 @@ impl FacePass {
             }
             deepest = deepest.max(shape.triangle_depth(a, b, c));
         }
-        deepest
+        *out = deepest;
     }
-}
-
-/// [`FacePass::find_steps`] with its result in `out`, for [`find_at`].
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn find_all(
-    pass: &mut FacePass,
-    slot: usize,
-    shape: &Shape,
-    start: &Pose,
-    end: &Pose,
-    x0: &Coords,
-    x: &Coords,
-    w: &[f64],
-    out: &mut usize,
-) {
-    *out = pass.find_steps(slot, shape, start, end, x0, x, w);
 }
 
 crate::cpu::dispatch! {
@@ -940,18 +927,12 @@ crate::cpu::dispatch! {
         x: &Coords,
         w: &[f64],
         out: &mut usize
-    ) => find_all
-}
-
-/// [`FacePass::depth_steps`] with its result in `out`, for [`depth_at`].
-#[inline(always)]
-fn depth_all(pass: &mut FacePass, shape: &Shape, pose: &Pose, x: &Coords, out: &mut f64) {
-    *out = pass.depth_steps(shape, pose, x);
+    ) => FacePass::find_steps
 }
 
 crate::cpu::dispatch! {
     /// The swept metric's triangles compiled for a SIMD level, as [`find_at`].
-    fn depth_at(pass: &mut FacePass, shape: &Shape, pose: &Pose, x: &Coords, out: &mut f64) => depth_all
+    fn depth_at(pass: &mut FacePass, shape: &Shape, pose: &Pose, x: &Coords, out: &mut f64) => FacePass::depth_steps
 }
 
 /// Whether a triangle with a vertex whose signed distance (less its motion)

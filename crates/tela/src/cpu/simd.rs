@@ -124,7 +124,7 @@ macro_rules! dispatch {
             $crate::cpu::dispatch!(@match simd, avx2, avx512, $body, $($arg),*)
         }
     };
-    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),*) => $body:ident) => {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),*) => $body:path) => {
         $(#[$m])*
         $vis fn $name(simd: $crate::cpu::SimdLevel, $($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
@@ -140,7 +140,7 @@ macro_rules! dispatch {
             $crate::cpu::dispatch!(@match simd, avx2, avx512, $body, $($arg),*)
         }
     };
-    (@match $simd:ident, $avx2:ident, $avx512:ident, $body:ident, $($arg:ident),*) => {
+    (@match $simd:ident, $avx2:ident, $avx512:ident, $body:path, $($arg:ident),*) => {
         match $simd {
             // SAFETY: a level is only chosen where `SimdLevel::available` detected its features.
             #[cfg(target_arch = "x86_64")]
