@@ -103,8 +103,21 @@
 //! without looking at its triangles; its triangles then have at least what
 //! the tile has left. A step
 //! in which the collider's pass did not see the triangle (its tile culled,
-//! the pass not run, another shape) voids its certificate. The CPU computes a
-//! vertex's step 1 only when a test needs it.
+//! the pass not run, another shape) voids its certificate.
+//!
+//! Where that bound has run out, a kept plane may still hold: a test that
+//! finds `T1` clear also keeps a plane that separates it from the (convex)
+//! shape, the normal `u` of the triangle's plane where 2.3's plane test
+//! decided, or the shape's normal at the triangle's point nearest to it
+//! where 2.1 did, with the shape's support `h` along `u` (`max u . z` over
+//! its points). While the collider has not turned since, a triangle each of
+//! whose vertices lies beyond that plane at the step's start and end
+//! (`u . a_i` and `u . p_i` greater than `h` by more than the margin) has
+//! every point of every position 2.2 and 2.3 would test beyond it too, so
+//! outside: no correction, and its distance beyond the plane is its new
+//! clearance. A face sliding along a sphere stays beyond the tangent plane
+//! of its test for many steps after its motion bound has used up its
+//! clearance. The CPU computes a vertex's step 1 only when a test needs it.
 //!
 //! The swept figure `max_face_depth_swept_m` (docs/physics.md §6) is the
 //! largest [`Shape::triangle_depth`] of each step's end triangles against
@@ -233,6 +246,14 @@ struct Certificates {
     /// most the least of theirs), and the step it holds at.
     tile_left: Vec<f64>,
     tile_step: Vec<u64>,
+    /// Per triangle: a plane that a test found to separate it from the
+    /// shape, as the world unit normal `u` pointing away from the shape and
+    /// the shape's support `h` along it in its own frame (`[u, h]`), valid
+    /// while `plane_era` is `era`: the steps since the collider last turned,
+    /// or its pass last missed a step.
+    plane: Vec<[f64; 4]>,
+    plane_era: Vec<u64>,
+    era: u64,
 }
 
 impl Certificates {
@@ -245,7 +266,44 @@ impl Certificates {
             left_step: vec![0; triangles],
             tile_left: vec![0.0; tiles],
             tile_step: vec![0; tiles],
+            plane: vec![[0.0; 4]; triangles],
+            plane_era: vec![0; triangles],
+            era: 1,
         }
+    }
+
+    /// Keeps the plane of local normal `u` (any length, nonzero) and the
+    /// shape's support along it that a test of triangle `t` found, the shape
+    /// at `end`.
+    fn keep_plane(&mut self, t: usize, u: DVec3, end: &Pose) {
+        let u = u.normalize();
+        let h = self.shape.support(u);
+        if h.is_finite() && u.is_finite() {
+            let uw = end.rotate(u);
+            self.plane[t] = [uw.x, uw.y, uw.z, h];
+            self.plane_era[t] = self.era;
+        }
+    }
+
+    /// How far beyond its kept plane triangle `tri` (number `t`) stays,
+    /// every vertex at the step's start and end in the shape's frame, less
+    /// `margin`, if positive. Then no point of any position step 2 tests is
+    /// within that of the shape, which the plane bounds.
+    #[inline(always)]
+    fn beyond_plane(&self, t: usize, tri: [u32; 3], src: &Inputs, margin: f64) -> Option<f64> {
+        if self.plane_era[t] != self.era {
+            return None;
+        }
+        let [ux, uy, uz, h] = self.plane[t];
+        let u = DVec3::new(ux, uy, uz);
+        let (hs, he) = (h + u.dot(src.start.t()), h + u.dot(src.end.t()));
+        let mut least = f64::INFINITY;
+        for i in tri {
+            let i = i as usize;
+            least = least.min(u.dot(src.x.get(i)) - he).min(u.dot(src.x0.get(i)) - hs);
+        }
+        let left = least - margin;
+        (left > 0.0).then_some(left)
     }
 
     /// What triangle `t` of tile `k` has left at `step`, if known.
@@ -339,6 +397,9 @@ pub struct FacePass {
     /// by a tile's); whether to keep them.
     skipped: u64,
     skipped_by_tiles: u64,
+    skipped_by_planes: u64,
+    /// The largest coordinate of the step's boxes.
+    size: f64,
     certify: bool,
     step: u64,
     /// Per vertex, the pass (one collider's, counted) whose `sdf` and `disp` it holds.
@@ -428,6 +489,8 @@ impl FacePass {
             moved_list: Vec::with_capacity(n),
             skipped: 0,
             skipped_by_tiles: 0,
+            skipped_by_planes: 0,
+            size: 0.0,
             certify: true,
             step: 0,
             ready: vec![0; n],
@@ -463,6 +526,7 @@ impl FacePass {
             None => Sweep::Still,
         };
         sweep_at(self.simd, x, grid, &mut self.boxes, &mut self.tile_motion, sweep, &mut self.scratch);
+        self.size = self.boxes.iter().fold(0.0, |m, &(lo, hi)| lo.abs().max(hi.abs()).max_element().max(m));
         self.after_step = if x0.is_some() && self.certify { self.step } else { 0 };
     }
 
@@ -627,6 +691,13 @@ impl FacePass {
             let slide = reach_of(end.t() - c.end.t()) + reach_of(start.t() - c.end.t());
             still.then_some(slide)
         });
+        if let Some(c) = certs.as_mut() {
+            if skip.is_none() {
+                // The kept planes hold in the frame of the steps before.
+                c.era += 1;
+            }
+        }
+        let plane_margin = if skip.is_some() { CERT_MARGIN * self.coordinate_size(&shape, start, end) } else { 0.0 };
         let earlier = self.corrected;
         let src = Inputs { start, end, x0, x };
         let mut moved = 0;
@@ -673,6 +744,14 @@ impl FacePass {
                                     c.left[tu] = left;
                                     c.left_step[tu] = step;
                                     self.skipped += 1;
+                                } else if let Some(clear) = c.beyond_plane(tu, tris[tu], &src, plane_margin) {
+                                    // As a test's clearance.
+                                    if clear - before > 0.0 {
+                                        c.left[tu] = clear - before;
+                                        c.left_step[tu] = step;
+                                    }
+                                    self.skipped += 1;
+                                    self.skipped_by_planes += 1;
                                 } else {
                                     self.to_test.push(t);
                                 }
@@ -683,9 +762,12 @@ impl FacePass {
                 }
                 for k in 0..self.to_test.len() {
                     let t = self.to_test[k];
-                    let clear = self.test(&shape, &src, t, true, w);
+                    let (clear, u) = self.test(&shape, &src, t, true, w);
                     let Some(c) = certs.as_mut() else { continue };
                     let tu = t as usize;
+                    if clear > 0.0 && u != DVec3::ZERO {
+                        c.keep_plane(tu, u, end);
+                    }
                     let before = if earlier { corrected_by(self.topo.triangles[tu], src.x, &self.after) } else { 0.0 };
                     let clear = clear - before;
                     if clear > 0.0 {
@@ -810,6 +892,7 @@ impl FacePass {
                 let b = &mut self.boxes[k as usize];
                 *b = (b.0.min(xi), b.1.max(xi));
             }
+            self.size = self.size.max(xi.abs().max_element());
         }
     }
 
@@ -840,15 +923,31 @@ impl FacePass {
         self.skipped_by_tiles
     }
 
+    /// How many of [`FacePass::skipped`] a kept plane saved.
+    #[cfg(test)]
+    fn skipped_by_planes(&self) -> u64 {
+        self.skipped_by_planes
+    }
+
+    /// A bound on the size of the coordinates the step's tests of `shape`
+    /// work with, world and local (for the rounding margin of the planes):
+    /// the step's positions, the poses' translations and the shape's extent.
+    fn coordinate_size(&self, shape: &Shape, start: &Pose, end: &Pose) -> f64 {
+        let size = self.size.max(start.t().abs().max_element()).max(end.t().abs().max_element());
+        let extent = shape.bound_radius();
+        1.0 + 2.0 * size + if extent.is_finite() { extent } else { 0.0 }
+    }
+
     /// The vertices the last [`FacePass::find_in_step`] moved.
     pub fn moved_vertices(&self) -> &[u32] {
         &self.moved_list
     }
 
     /// Step 2 for triangle `t`: its record, and `hits` if it has a correction.
-    /// Returns the clearance it certifies (0 if none).
+    /// Returns the clearance it certifies (0 if none) and the separating
+    /// direction [`correction`] found.
     #[inline(always)]
-    fn test(&mut self, shape: &Shape, src: &Inputs, t: u32, first: bool, w: &[f64]) -> f64 {
+    fn test(&mut self, shape: &Shape, src: &Inputs, t: u32, first: bool, w: &[f64]) -> (f64, DVec3) {
         let tri = self.topo.triangles[t as usize];
         for i in tri {
             let i = i as usize;
@@ -862,12 +961,12 @@ impl FacePass {
                 self.nudge[i] = 0.0;
             }
         }
-        let (c, clear) = correction(shape, tri, first, &self.a, &self.p, &self.sdf, &self.disp, w);
+        let (c, clear, u) = correction(shape, tri, first, &self.a, &self.p, &self.sdf, &self.disp, w);
         if let Some(c) = c {
             self.corr[t as usize] = c;
             self.hits.push(t);
         }
-        clear
+        (clear, u)
     }
 
     /// The deepest any triangle of `x` reaches inside `shape` at `pose`, in m (0 if none).
@@ -951,8 +1050,10 @@ fn out_of_reach(lo: f64, end: &[DVec3; 3], start: Option<&[DVec3; 3]>) -> Option
     (lo * lo >= e2).then(|| e2.sqrt())
 }
 
-/// Step 2 for one triangle: its correction, if any, and the clearance of `T1`
-/// it certifies (0 if none: see the module doc).
+/// Step 2 for one triangle: its correction, if any, the clearance of `T1`
+/// it certifies (0 if none: see the module doc), and with a clearance the
+/// normal of a plane that separates `T1` from the shape, pointing away from
+/// it (of any length; zero if the test found none).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn correction(
@@ -964,8 +1065,8 @@ fn correction(
     sdf: &[f64],
     disp: &[f64],
     w: &[f64],
-) -> (Option<Correction>, f64) {
-    let none = (None, 0.0);
+) -> (Option<Correction>, f64, DVec3) {
+    let none = (None, 0.0, DVec3::ZERO);
     let [i, j, k] = tri.map(|i| i as usize);
     let wt = [w[i], w[j], w[k]];
     if wt[0] == 0.0 && wt[1] == 0.0 && wt[2] == 0.0 {
@@ -984,8 +1085,8 @@ fn correction(
     // the triangles beside a contact: first (the cheaper one rules out only a
     // triangle whose depth is <= 0).
     let plane = |t1: &[DVec3; 3]| {
-        let clear = shape.triangle_clearance(t1[0], t1[1], t1[2]);
-        (clear > 0.0).then(|| (None, (clear - margin()).max(0.0)))
+        let (clear, u) = shape.triangle_separation(t1[0], t1[1], t1[2]);
+        (clear > 0.0).then(|| (None, (clear - margin()).max(0.0), u))
     };
     if n_samples < 2 {
         if let Some(out) = plane(&t1) {
@@ -994,7 +1095,7 @@ fn correction(
     }
     let t0 = [a[i], a[j], a[k]];
     if let Some(reach) = out_of_reach(lo, &t1, first.then_some(&t0)) {
-        return (None, (lo - reach - margin()).max(0.0));
+        return (None, (lo - reach - margin()).max(0.0), DVec3::ZERO);
     }
     let motion = (t1[0] - t0[0] + t1[1] - t0[1] + t1[2] - t0[2]) / 3.0;
     let at = |t: f64| [0, 1, 2].map(|c| t0[c] + (t1[c] - t0[c]) * t);
@@ -1023,7 +1124,7 @@ fn correction(
             let y1 = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
             let ze = ye + n * de;
             let d = n.dot(ze - y1) + SKIN_M;
-            return (push(d, b, wt, n), 0.0);
+            return (push(d, b, wt, n), 0.0, DVec3::ZERO);
         }
         return none;
     }
@@ -1034,11 +1135,14 @@ fn correction(
         }
     }
     let (d, b) = deepest(&t1);
-    if d <= 0.0 {
-        return (None, (-d - margin()).max(0.0));
-    }
     let y = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
-    (push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion)), 0.0)
+    if d <= 0.0 {
+        // The normal at the triangle's point nearest to the (convex) shape
+        // separates them, where it is defined.
+        let u = if shape.core_distance(y) > CORE_M { shape.normal(y) } else { DVec3::ZERO };
+        return (None, (-d - margin()).max(0.0), u);
+    }
+    (push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion)), 0.0, DVec3::ZERO)
 }
 
 /// Step 2.4: PBD point-triangle weights.
@@ -1304,7 +1408,53 @@ mod tests {
         assert!(moved > 1000, "the cloth reached the colliders: {moved} corrections");
         assert!(kept.skipped() > 10_000, "the certificates skipped {} tests", kept.skipped());
         assert!(kept.skipped_by_tiles() > 2_000, "the tiles' certificates skipped {} tests", kept.skipped_by_tiles());
-        assert!(tile_claims > 2_000 && claims > 20_000, "{claims} claims checked, {tile_claims} of them a tile's");
+        assert!(tile_claims > 1_000 && claims > 20_000, "{claims} claims checked, {tile_claims} of them a tile's");
+        assert!(kept.skipped_by_planes() > 5_000, "the kept planes skipped {} tests", kept.skipped_by_planes());
+    }
+
+    #[test]
+    fn a_face_sliding_over_a_sphere_keeps_its_plane_until_it_comes_down() {
+        // A 1 m cell, tilted 30 degrees (so that its box meets the sphere),
+        // touches a sphere but for 0.1 mm at its middle and slides in its
+        // plane, 10 um a step: its motion bound uses up its clearance within
+        // 10 steps, but it stays beyond the plane its first test found, which
+        // renews the clearance each time, so no test follows the first step's
+        // (2 triangles a step, 200 steps). Then it also comes
+        // down 10 um a step, past that plane and into contact: a pass kept
+        // from step to step gives a new pass's bits at every step.
+        let f = cell();
+        let tilt = glam::DQuat::from_rotation_z(30f64.to_radians());
+        let (along, up) = (tilt * DVec3::X, tilt * DVec3::Y);
+        let c = -up * (0.3 + 1e-4);
+        let fr = frame(Shape::Sphere { radius: 0.3 }, ShapeKind::Sphere, c, c);
+        let w = vec![1.0; 4];
+        let mut x: Vec<DVec3> = f.rest_positions.iter().map(|&p| tilt * DVec3::from_array(p)).collect();
+        let mut v = vec![DVec3::ZERO; 4];
+        let mut kept = FacePass::new(&f);
+        let (mut moved, mut planes_sliding, mut skipped_sliding) = (0, 0, 0);
+        for step in 0..240 {
+            let x0 = Coords::from(&x[..]);
+            for p in x.iter_mut() {
+                *p += along * 1e-5 - up * if step >= 200 { 1e-5 } else { 0.0 };
+            }
+            let mut xc = Coords::from(&x[..]);
+            let (mut xb, mut vb) = (xc.clone(), v.clone());
+            let mut fresh = FacePass::new(&f);
+            fresh.set_certificates(false);
+            kept.begin_step(Some(&x0), &xc);
+            fresh.begin_step(Some(&x0), &xb);
+            moved += kept.apply_in_step(0, &fr, &fr.start, &fr.end, 1e-3, &x0, &mut xc, &mut v, &w);
+            fresh.apply_in_step(0, &fr, &fr.start, &fr.end, 1e-3, &x0, &mut xb, &mut vb, &w);
+            x = xc.to_vec();
+            assert!(x == xb.to_vec() && v == vb, "step {step}: the kept planes changed the result");
+            if step == 199 {
+                (planes_sliding, skipped_sliding) = (kept.skipped_by_planes(), kept.skipped());
+                assert_eq!(moved, 0, "no contact while sliding");
+            }
+        }
+        assert_eq!(skipped_sliding, 2 * 199, "tests skipped while sliding, all but the first step's");
+        assert!(planes_sliding >= 2 * 18, "the planes renewed the clearance {planes_sliding} times");
+        assert!(moved > 0, "the cell came down into contact");
     }
 
     fn pass_depth(f: &Fabric, fr: &ColliderFrame, x: &Coords) -> f64 {

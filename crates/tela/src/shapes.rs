@@ -202,16 +202,25 @@ impl Shape {
     /// less; a box would need another test): 0.
     #[inline]
     pub fn triangle_clearance(&self, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+        self.triangle_separation(a, b, c).0
+    }
+
+    /// [`Shape::triangle_clearance`] and, where it is positive, the normal of
+    /// the triangle's plane that points from the core towards the triangle
+    /// (not of unit length; zero where the clearance is 0).
+    #[inline]
+    pub fn triangle_separation(&self, a: DVec3, b: DVec3, c: DVec3) -> (f64, DVec3) {
+        let none = (0.0, DVec3::ZERO);
         let (s0, s1, radius) = match *self {
             Shape::Capsule { a: s0, b: s1, radius } => (s0, s1, radius),
             Shape::Sphere { radius } => (DVec3::ZERO, DVec3::ZERO, radius),
-            _ => return 0.0,
+            _ => return none,
         };
         let (e1, e2) = (b - a, c - a);
         let n = e1.cross(e2);
         let nn = n.length_squared();
         if !(nn.is_finite() && nn > 1e-6 * e1.length_squared() * e2.length_squared()) {
-            return 0.0;
+            return none;
         }
         let size = |v: DVec3| v.abs().element_sum();
         // A sphere's two ends are one point: the same values, computed once.
@@ -222,15 +231,33 @@ impl Shape {
             (n.dot(s0 - a), n.dot(s1 - a), size(s0 - a).max(size(s1 - a)))
         };
         if !((h0 > 0.0 && h1 > 0.0) || (h0 < 0.0 && h1 < 0.0)) || !(h0.is_finite() && h1.is_finite()) {
-            return 0.0;
+            return none;
         }
         let margin = 1e-9 * (ends + size(e1) + size(e2));
         let reach2 = (radius + margin) * (radius + margin) * nn;
         let h2 = (h0 * h0).min(h1 * h1);
         if h2 > reach2 {
-            (h2 / nn).sqrt() - radius - margin
+            // The core is on the side `n` points to where `h > 0`.
+            ((h2 / nn).sqrt() - radius - margin, if h0 > 0.0 { -n } else { n })
         } else {
-            0.0
+            none
+        }
+    }
+
+    /// The support function: the largest `u . p` over the shape's points
+    /// (for a plane, 0 along its normal and infinite along any other `u`).
+    pub fn support(&self, u: DVec3) -> f64 {
+        match *self {
+            Shape::Sphere { radius } => radius * u.length(),
+            Shape::Capsule { a, b, radius } => a.dot(u).max(b.dot(u)) + radius * u.length(),
+            Shape::Plane { normal } => {
+                if u == normal {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            }
+            Shape::Box { half, rounding } => (half - DVec3::splat(rounding)).dot(u.abs()) + rounding * u.length(),
         }
     }
 
@@ -663,6 +690,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_support_bounds_every_point_and_is_reached() {
+        // Along each direction (of any length), no probe point inside or on a
+        // shape lies beyond its support, and surface points come within 2 %
+        // of the shape's size of it.
+        let pts = probes();
+        for s in shapes() {
+            let size = s.bound_radius().min(1.0);
+            for (k, &d) in pts.iter().enumerate().step_by(7) {
+                let u = (d + DVec3::new(0.1, 0.2, 0.3) * (k % 3) as f64) * (1.0 + (k % 5) as f64);
+                let h = s.support(u);
+                if !h.is_finite() {
+                    assert!(matches!(s, Shape::Plane { .. }), "{s:?}: support {h} along {u}");
+                    continue;
+                }
+                let mut best = f64::NEG_INFINITY;
+                for &p in &pts {
+                    let on = p - s.normal(p) * s.sdf(p);
+                    for q in [on, p] {
+                        if s.sdf(q) <= 1e-12 {
+                            assert!(u.dot(q) <= h + 1e-9 * u.length(), "{s:?}: {q} beyond support {h} along {u}");
+                            best = best.max(u.dot(q));
+                        }
+                    }
+                }
+                assert!(best >= h - 0.02 * size * u.length(), "{s:?}: support {h} along {u}, best point {best}");
+            }
+        }
+        let n = DVec3::new(0.0, 0.6, 0.8);
+        assert_eq!(Shape::Plane { normal: n }.support(n), 0.0);
     }
 
     #[test]
