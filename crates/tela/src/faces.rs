@@ -146,7 +146,8 @@ const TILE: usize = 4;
 /// is taken from the triangle (step 2.1).
 const CORE_M: f64 = 1e-12;
 /// Clearance certificates are kept for colliders while `slot x points` stays
-/// below this (their memory is about 50 bytes a point per collider).
+/// below this (their memory is about 130 bytes a point per collider, 80 of
+/// them the kept planes).
 const MAX_CERTIFIED: usize = 1 << 23;
 /// Rounding margin of a certified clearance, relative to the coordinates' size.
 const CERT_MARGIN: f64 = 1e-8;
