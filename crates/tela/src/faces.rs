@@ -277,7 +277,8 @@ impl Certificates {
     /// shape's support along it that a test of triangle `t` found, the shape
     /// at `end`.
     fn keep_plane(&mut self, t: usize, u: DVec3, end: &Pose) {
-        let u = u.normalize();
+        // A plane collider's normal is kept as it is: its support is finite along it alone.
+        let u = if u.length_squared() == 1.0 { u } else { u.normalize() };
         let h = self.shape.support(u);
         if h.is_finite() && u.is_finite() {
             let uw = end.rotate(u);
@@ -301,10 +302,14 @@ impl Certificates {
         let mut least = f64::INFINITY;
         for i in tri {
             let i = i as usize;
-            least = least.min(u.dot(src.x.get(i)) - he).min(u.dot(src.x0.get(i)) - hs);
+            let (e, s) = (u.dot(src.x.get(i)) - he, u.dot(src.x0.get(i)) - hs);
+            // Written so that a NaN fails (`f64::min` would pass over it).
+            if !(e > margin && s > margin) {
+                return None;
+            }
+            least = least.min(e).min(s);
         }
-        let left = least - margin;
-        (left > 0.0).then_some(left)
+        Some(least - margin)
     }
 
     /// What triangle `t` of tile `k` has left at `step`, if known.
