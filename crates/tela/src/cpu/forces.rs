@@ -28,7 +28,12 @@
 //! saved. Splitting the loop in three, so that the square roots and divisions
 //! run alone, was no faster either: a C copy of the loop with AVX2 runs nearly
 //! as fast with both taken out, so it is bound by its 18 loads and 3 stores a
-//! spring, which is why the arrays start at staggered page offsets, `Lane`.)
+//! spring, which is why the arrays start at staggered page offsets, `Lane`.
+//! Its 18 input streams also need more base registers than x86-64 has, so 9
+//! were reloaded from the stack at every vector of springs; the families
+//! along a row, whose offset is a constant of the loop, read both ends from
+//! one slice and keep every base in a register: 0.8 % fewer instructions a
+//! step, about 2 % faster in paired runs on a Zen 2, within the noise.)
 
 use std::ops::Range;
 
@@ -130,7 +135,13 @@ impl<T: Real> Band<T> {
             let hi = ((rows.end * nx) as isize).min(n_all - fam.offset).max(lo as isize) as usize;
             let out0 = buf_row * nx;
             if hi > lo {
-                spring_run(fam, &s, force, out0, lo, hi - lo);
+                // Along a row the second point's offset is a constant of the
+                // loop, so its loads need no base registers of their own.
+                match fam.offset {
+                    1 => spring_run::<T, 1>(fam, &s, force, out0, lo, hi - lo),
+                    2 => spring_run::<T, 2>(fam, &s, force, out0, lo, hi - lo),
+                    _ => spring_run::<T, 0>(fam, &s, force, out0, lo, hi - lo),
+                }
             }
             // Slots without a spring: row ends and rows whose partner is off the grid.
             for r in rows.clone() {
@@ -230,33 +241,69 @@ fn zero_few<T: Real>(c: &mut [T]) {
     }
 }
 
-/// Forces of `n` springs with first points `a0..a0 + n`.
+/// Forces of `n` springs with first points `a0..a0 + n`; `OFF` is the
+/// family's offset if it is that constant, or 0.
+///
+/// With a constant offset each array is one slice read at `q` and `q + OFF`:
+/// 9 base pointers where a slice per end takes 18, more than x86-64 has
+/// registers besides the outputs and the index, so that 9 of them are
+/// reloaded from the stack at every vector of springs.
 #[inline(always)]
-fn spring_run<T: Real>(fam: &FamilyT<T>, s: &StageInput<'_, T>, out: &mut Soa<T>, o0: usize, a0: usize, n: usize) {
+fn spring_run<T: Real, const OFF: usize>(
+    fam: &FamilyT<T>,
+    s: &StageInput<'_, T>,
+    out: &mut Soa<T>,
+    o0: usize,
+    a0: usize,
+    n: usize,
+) {
     let a0 = a0 - s.start;
     let b0 = (a0 as isize + fam.offset) as usize;
+    let [ox, oy, oz] = out.muts();
+    let (fx, fy, fz) = (&mut ox[o0..o0 + n], &mut oy[o0..o0 + n], &mut oz[o0..o0 + n]);
+    let (k, c, rest, tiny) = (fam.k, fam.c, fam.rest, T::min_positive_value());
+    let force = |d: [T; 3], dv: [T; 3]| {
+        let [dx, dy, dz] = d;
+        // Clamped so that a pair without a spring that happens to coincide stays finite.
+        let len = (dx * dx + dy * dy + dz * dz).sqrt().max(tiny);
+        let inv = T::one() / len;
+        let (ux, uy, uz) = (dx * inv, dy * inv, dz * inv);
+        let closing = dv[0] * ux + dv[1] * uy + dv[2] * uz;
+        let mag = -(k * (len - rest) + c * closing);
+        [mag * ux, mag * uy, mag * uz]
+    };
+    if OFF > 0 {
+        debug_assert_eq!(fam.offset, OFF as isize);
+        let span = a0..a0 + n + OFF;
+        let [hx, hy, hz] = s.hi.map(|c| &c[span.clone()]);
+        let [lx, ly, lz] = s.lo.map(|c| &c[span.clone()]);
+        let [vx, vy, vz] = s.v.map(|c| &c[span.clone()]);
+        for q in 0..n {
+            let r = q + OFF;
+            // (hi_a - hi_b) + (lo_a - lo_b): the bits the per-step cache of hi_a - hi_b gave.
+            let d = [
+                (hx[q] - hx[r]) + (lx[q] - lx[r]),
+                (hy[q] - hy[r]) + (ly[q] - ly[r]),
+                (hz[q] - hz[r]) + (lz[q] - lz[r]),
+            ];
+            let [f0, f1, f2] = force(d, [vx[q] - vx[r], vy[q] - vy[r], vz[q] - vz[r]]);
+            (fx[q], fy[q], fz[q]) = (f0, f1, f2);
+        }
+        return;
+    }
     let (hax, hay, haz) = (&s.hi[0][a0..a0 + n], &s.hi[1][a0..a0 + n], &s.hi[2][a0..a0 + n]);
     let (hbx, hby, hbz) = (&s.hi[0][b0..b0 + n], &s.hi[1][b0..b0 + n], &s.hi[2][b0..b0 + n]);
     let (lax, lay, laz) = (&s.lo[0][a0..a0 + n], &s.lo[1][a0..a0 + n], &s.lo[2][a0..a0 + n]);
     let (lbx, lby, lbz) = (&s.lo[0][b0..b0 + n], &s.lo[1][b0..b0 + n], &s.lo[2][b0..b0 + n]);
     let (vax, vay, vaz) = (&s.v[0][a0..a0 + n], &s.v[1][a0..a0 + n], &s.v[2][a0..a0 + n]);
     let (vbx, vby, vbz) = (&s.v[0][b0..b0 + n], &s.v[1][b0..b0 + n], &s.v[2][b0..b0 + n]);
-    let [ox, oy, oz] = out.muts();
-    let (fx, fy, fz) = (&mut ox[o0..o0 + n], &mut oy[o0..o0 + n], &mut oz[o0..o0 + n]);
-    let (k, c, rest, tiny) = (fam.k, fam.c, fam.rest, T::min_positive_value());
     for q in 0..n {
-        // (hi_a - hi_b) + (lo_a - lo_b): the bits the per-step cache of hi_a - hi_b gave.
-        let dx = (hax[q] - hbx[q]) + (lax[q] - lbx[q]);
-        let dy = (hay[q] - hby[q]) + (lay[q] - lby[q]);
-        let dz = (haz[q] - hbz[q]) + (laz[q] - lbz[q]);
-        // Clamped so that a pair without a spring that happens to coincide stays finite.
-        let len = (dx * dx + dy * dy + dz * dz).sqrt().max(tiny);
-        let inv = T::one() / len;
-        let (ux, uy, uz) = (dx * inv, dy * inv, dz * inv);
-        let closing = (vax[q] - vbx[q]) * ux + (vay[q] - vby[q]) * uy + (vaz[q] - vbz[q]) * uz;
-        let mag = -(k * (len - rest) + c * closing);
-        fx[q] = mag * ux;
-        fy[q] = mag * uy;
-        fz[q] = mag * uz;
+        let d = [
+            (hax[q] - hbx[q]) + (lax[q] - lbx[q]),
+            (hay[q] - hby[q]) + (lay[q] - lby[q]),
+            (haz[q] - hbz[q]) + (laz[q] - lbz[q]),
+        ];
+        let [f0, f1, f2] = force(d, [vax[q] - vbx[q], vay[q] - vby[q], vaz[q] - vbz[q]]);
+        (fx[q], fy[q], fz[q]) = (f0, f1, f2);
     }
 }
