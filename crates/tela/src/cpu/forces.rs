@@ -9,8 +9,9 @@
 //!    spring are zeroed). The buffer also holds the two rows before the block,
 //!    since a family reaches at most two rows up.
 //! 2. Each point of the block gathers `+f[p]` (it is the first point) and
-//!    `-f[p - offset]` (it is the second) over families: `a = F / m + g`.
-//! 3. The integrator's update runs on the block while its data is hot.
+//!    `-f[p - offset]` (it is the second) over families: `F`.
+//! 3. The integrator's update runs on the block while its data is hot,
+//!    reading `a = F / m + g` as it forms it (no pass of its own).
 //!
 //! A band's first block needs forces of the two rows above the band: it
 //! computes them itself (a halo), so bands share nothing they write.
@@ -178,13 +179,14 @@ impl<T: Real> Band<T> {
         }
     }
 
-    /// Step 2 for the block of `len` points starting at point `p0` into `accel`:
-    /// per point `((0 + f_0) + f_1) + ...` over families in order, with
-    /// `f = own - other`, up to four families a pass so the sum stays in a
-    /// register (the same additions in the same order as one pass a family).
+    /// Step 2 for a block of `len` points into `accel`: per point the force
+    /// `((0 + f_0) + f_1) + ...` over families in order, with `f = own - other`,
+    /// up to four families a pass so the sum stays in a register (the same
+    /// additions in the same order as one pass a family). The update turns it
+    /// into `a = F inv_mass + g free` as it reads it ([`BlockAccel`]), which
+    /// spares a pass that reads and writes every force again.
     #[inline(always)]
-    pub fn gather(&mut self, families: &[FamilyT<T>], body: Body<'_, T>, nx: usize, p0: usize, len: usize) {
-        let (im, fr) = (&body.inv_mass[p0..p0 + len], &body.free[p0..p0 + len]);
+    pub fn gather(&mut self, families: &[FamilyT<T>], nx: usize, len: usize) {
         let own0 = 2 * nx;
         for (d, acc) in self.accel.c.iter_mut().enumerate() {
             let acc = &mut acc[..len];
@@ -207,11 +209,40 @@ impl<T: Real> Band<T> {
             if families.is_empty() {
                 acc.fill(T::zero());
             }
-            let g = body.gravity[d];
-            for q in 0..len {
-                acc[q] = acc[q] * im[q] + g * fr[q];
-            }
         }
+    }
+
+    /// The accelerations of the block of `len` points from point `p0`, from
+    /// the forces `gather` left.
+    #[inline(always)]
+    pub fn block_accel<'a>(&'a self, body: Body<'a, T>, p0: usize, len: usize) -> BlockAccel<'a, T> {
+        BlockAccel {
+            force: self.accel.refs().map(|c| &c[..len]),
+            inv_mass: &body.inv_mass[p0..p0 + len],
+            free: &body.free[p0..p0 + len],
+            gravity: body.gravity,
+        }
+    }
+}
+
+/// A block's accelerations `a = F inv_mass + g free`, formed where the update
+/// reads them.
+#[derive(Clone, Copy)]
+pub struct BlockAccel<'a, T> {
+    pub force: [&'a [T]; 3],
+    pub inv_mass: &'a [T],
+    /// 1 for free points, 0 for pinned ones.
+    pub free: &'a [T],
+    pub gravity: [T; 3],
+}
+
+impl<'a, T: Real> BlockAccel<'a, T> {
+    /// Component `d` of every point's acceleration, as a function of the point.
+    #[inline(always)]
+    pub fn component(&self, d: usize) -> impl Fn(usize) -> T + 'a {
+        let n = self.inv_mass.len();
+        let (f, im, fr, g) = (&self.force[d][..n], self.inv_mass, &self.free[..n], self.gravity[d]);
+        move |q| f[q] * im[q] + g * fr[q]
     }
 }
 

@@ -2,6 +2,7 @@
 //! its accelerations are in cache. All additions into the state use two-sum.
 
 use super::chunks::view;
+use super::forces::BlockAccel;
 use crate::real::{two_sum, Real};
 
 view!(StateView { pos_hi, pos_lo, vel_hi, vel_lo, sum_x, sum_v, next_lo, next_v, cache });
@@ -34,10 +35,10 @@ impl<T: Real> Update<T> {
 
     /// Runs on a block; `kv` is the current stage velocity of the block.
     #[inline(always)]
-    pub fn apply(&self, v: &mut StateView<'_, T>, a: [&[T]; 3], kv: [&[T]; 3]) {
-        let n = a[0].len();
+    pub fn apply(&self, v: &mut StateView<'_, T>, a: BlockAccel<'_, T>, kv: [&[T]; 3]) {
+        let n = a.inv_mass.len();
         for d in 0..3 {
-            let (ka, kx) = (&a[d][..n], &kv[d][..n]);
+            let (ka, kx) = (a.component(d), &kv[d][..n]);
             match *self {
                 Self::Rk4Stage { w, h } => {
                     let (pl, vh, vl) = (&v.pos_lo[d][..n], &v.vel_hi[d][..n], &v.vel_lo[d][..n]);
@@ -45,9 +46,10 @@ impl<T: Real> Update<T> {
                     let (nl, nv) = (&mut v.next_lo[d][..n], &mut v.next_v[d][..n]);
                     for q in 0..n {
                         sx[q] = sx[q] + w * kx[q];
-                        sv[q] = sv[q] + w * ka[q];
+                        let a = ka(q);
+                        sv[q] = sv[q] + w * a;
                         nl[q] = pl[q] + h * kx[q];
-                        nv[q] = vh[q] + (vl[q] + h * ka[q]);
+                        nv[q] = vh[q] + (vl[q] + h * a);
                     }
                 }
                 Self::Rk4Finish { w, sixth } => {
@@ -58,7 +60,7 @@ impl<T: Real> Update<T> {
                         let (h, l) = two_sum(ph[q], pl[q] + sixth * (sx[q] + w * kx[q]));
                         ph[q] = h;
                         pl[q] = l;
-                        let (h, l) = two_sum(vh[q], vl[q] + sixth * (sv[q] + w * ka[q]));
+                        let (h, l) = two_sum(vh[q], vl[q] + sixth * (sv[q] + w * ka(q)));
                         vh[q] = h;
                         vl[q] = l;
                         sx[q] = T::zero();
@@ -69,7 +71,7 @@ impl<T: Real> Update<T> {
                     let (ph, pl) = (&mut v.pos_hi[d][..n], &mut v.pos_lo[d][..n]);
                     let (vh, vl) = (&mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
                     for q in 0..n {
-                        let (h, l) = two_sum(vh[q], vl[q] + dt * ka[q]);
+                        let (h, l) = two_sum(vh[q], vl[q] + dt * ka(q));
                         vh[q] = h;
                         vl[q] = l;
                         let (h2, l2) = two_sum(ph[q], pl[q] + dt * (h + l));
@@ -81,13 +83,19 @@ impl<T: Real> Update<T> {
                     let (vh, vl) = (&mut v.vel_hi[d][..n], &mut v.vel_lo[d][..n]);
                     let cache = &mut v.cache[d][..n];
                     for q in 0..n {
-                        let (h, l) = two_sum(vh[q], vl[q] + half * ka[q]);
+                        let a = ka(q);
+                        let (h, l) = two_sum(vh[q], vl[q] + half * a);
                         vh[q] = h;
                         vl[q] = l;
-                        cache[q] = ka[q];
+                        cache[q] = a;
                     }
                 }
-                Self::StoreAccel => v.cache[d][..n].copy_from_slice(ka),
+                Self::StoreAccel => {
+                    let cache = &mut v.cache[d][..n];
+                    for q in 0..n {
+                        cache[q] = ka(q);
+                    }
+                }
             }
         }
     }

@@ -371,7 +371,7 @@ fn sweep_block<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, block: &mut S
     }
     let (p0, len) = (j0 * nx, (j1 - j0) * nx);
     if ctx.phases.has(Phase::Gather) {
-        band.gather(fams, ctx.body, nx, p0, len);
+        band.gather(fams, nx, len);
     }
     let contact = !ctx.colliders.is_empty() && ctx.update.moves_points() && ctx.phases.has(Phase::Collide);
     if contact && ctx.prev.is_none() {
@@ -383,7 +383,7 @@ fn sweep_block<T: Real>(ctx: &SweepCtx<'_, T>, band: &mut Band<T>, block: &mut S
     let q0 = p0 - ctx.input.start;
     let kv = ctx.input.v.map(|c| &c[q0..q0 + len]);
     if ctx.phases.has(Phase::Update) {
-        ctx.update.apply(block, band.accel.refs().map(|c| &c[..len]), kv);
+        ctx.update.apply(block, band.block_accel(ctx.body, p0, len), kv);
     }
     if contact {
         let prev = match ctx.prev {
