@@ -96,7 +96,8 @@ pub struct Band<T> {
     pub rows: Range<usize>,
     /// Per family, forces of first points in two rows plus one block.
     force: Vec<Soa<T>>,
-    /// Accelerations of one block.
+    /// Spring forces of one block, summed per point (the update forms the
+    /// accelerations from them).
     pub accel: Soa<T>,
     /// Positions of one block before its update (the ray-sphere response needs them).
     pub prev_hi: Soa<T>,
