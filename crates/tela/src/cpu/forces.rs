@@ -217,12 +217,8 @@ impl<T: Real> Band<T> {
     /// the forces `gather` left.
     #[inline(always)]
     pub fn block_accel<'a>(&'a self, body: Body<'a, T>, p0: usize, len: usize) -> BlockAccel<'a, T> {
-        BlockAccel {
-            force: self.accel.refs().map(|c| &c[..len]),
-            inv_mass: &body.inv_mass[p0..p0 + len],
-            free: &body.free[p0..p0 + len],
-            gravity: body.gravity,
-        }
+        let body = Body { inv_mass: &body.inv_mass[p0..p0 + len], free: &body.free[p0..p0 + len], ..body };
+        BlockAccel { force: self.accel.refs().map(|c| &c[..len]), body }
     }
 }
 
@@ -230,19 +226,23 @@ impl<T: Real> Band<T> {
 /// reads them.
 #[derive(Clone, Copy)]
 pub struct BlockAccel<'a, T> {
-    pub force: [&'a [T]; 3],
-    pub inv_mass: &'a [T],
-    /// 1 for free points, 0 for pinned ones.
-    pub free: &'a [T],
-    pub gravity: [T; 3],
+    force: [&'a [T]; 3],
+    /// The block's points only.
+    body: Body<'a, T>,
 }
 
 impl<'a, T: Real> BlockAccel<'a, T> {
+    /// Points in the block.
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        self.body.inv_mass.len()
+    }
+
     /// Component `d` of every point's acceleration, as a function of the point.
     #[inline(always)]
     pub fn component(&self, d: usize) -> impl Fn(usize) -> T + 'a {
-        let n = self.inv_mass.len();
-        let (f, im, fr, g) = (&self.force[d][..n], self.inv_mass, &self.free[..n], self.gravity[d]);
+        let n = self.len();
+        let (f, im, fr, g) = (&self.force[d][..n], self.body.inv_mass, &self.body.free[..n], self.body.gravity[d]);
         move |q| f[q] * im[q] + g * fr[q]
     }
 }

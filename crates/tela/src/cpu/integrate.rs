@@ -36,7 +36,7 @@ impl<T: Real> Update<T> {
     /// Runs on a block; `kv` is the current stage velocity of the block.
     #[inline(always)]
     pub fn apply(&self, v: &mut StateView<'_, T>, a: BlockAccel<'_, T>, kv: [&[T]; 3]) {
-        let n = a.inv_mass.len();
+        let n = a.len();
         for d in 0..3 {
             let (ka, kx) = (a.component(d), &kv[d][..n]);
             match *self {

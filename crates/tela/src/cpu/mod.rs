@@ -279,9 +279,10 @@ struct SweepCtx<'a, T> {
 pub enum Phase {
     /// Spring forces of every family (eq. 1), into the band's force buffer.
     Forces,
-    /// Each point's accelerations from its springs' forces.
+    /// Each point's force, summed over its springs.
     Gather,
-    /// The integrator's update of each block (here RK4's last stage).
+    /// The integrator's update of each block (here RK4's last stage), which
+    /// forms the accelerations from the gathered forces.
     Update,
     /// Every collider's response on each block.
     Collide,
