@@ -223,6 +223,31 @@ fn sphere_field_agrees_with_cpu_f64() {
     agree_preset("sphere-field", &scene, 15, &every, KernelPath::PerStage);
 }
 
+/// Faces resting on the paper's sphere (radius offset off, so that the faces
+/// between rest-length points dip and the face pass holds them up, every
+/// frame), cloth starting 0.2 mm above the surface, 10 frames: the GPU within
+/// `PRESET_TOL_M` of CPU f64 (measured 4.7e-7 m; CPU f32 6e-9 m). A resting
+/// face sinks g dt^2 (2.5e-8 m at dt = 5e-5 s) a step, about f32's resolution
+/// of its depth; both backends push a face out to one skin (2^-21 |y|, 1.4e-7 m
+/// here) outside, above that resolution, so they agree on which faces need a
+/// push. With the CPU's skin at 1e-12 m, below it, they disagreed on some:
+/// 1.6e-5 m.
+#[test]
+fn resting_faces_agree_with_cpu_f64() {
+    let mut scene = contact_scene("paper-static", 2e-4, 5e-5, 20);
+    scene.cloth.origin_m[1] -= tela::radius_offset(0.3, tela::Fabric::from_scene(&scene).structural_rest_m());
+    scene.collision.radius_offset = false;
+    scene.collision.faces = true;
+    scene.validate().expect("valid");
+    let (d, d32, mut cpu) = distances(&scene, 10, KernelPath::Auto);
+    assert_contact(&mut cpu);
+    println!("resting faces after 10 frames: GPU {d:.3e} m, CPU f32 {d32:.3e} m from CPU f64");
+    assert!(
+        d < PRESET_TOL_M,
+        "resting faces: GPU is {d:.3e} m from CPU f64 (tolerance {PRESET_TOL_M:e} m; CPU f32 is {d32:.3e} m)"
+    );
+}
+
 /// XPBD (docs/physics.md §10) at 1/60 s in 20 substeps: the GPU's Jacobi
 /// passes are the CPU's, operation for operation, so they agree as the other
 /// integrators do: paper-moving with ray-sphere under `TOL_M`, drape-table
@@ -255,12 +280,8 @@ fn xpbd_reset_replays_the_same_run() {
 /// weight or order: the point and face passes lift the middle 1.3 cm in the
 /// first step (four Jacobi iterations, the per-point gather). After two
 /// frames of one step each, the GPU is within `TOL_M` of CPU f64 (measured
-/// 4.0e-8 m; the correction is resolved in f32 coordinates relative to the
-/// sphere, 0.1 m from it). In resting contact the two part: a face resting on
-/// the sphere dips g dt^2 (2.5e-8 m at dt = 5e-5 s) per step, at f32's
-/// resolution of the depth, so the GPU decides some of those contacts
-/// differently (on the paper's sphere with the offset off, 1.6e-5 m from CPU
-/// f64 after 10 frames, where CPU f32, which decides in f64, is 6e-9 m).
+/// 1.1e-8 m; the correction is resolved in f32 coordinates relative to the
+/// sphere, 0.1 m from it). Resting contact: `resting_faces_agree_with_cpu_f64`.
 #[test]
 fn faces_push_a_cell_out_of_a_sphere_as_the_cpu_does() {
     let text = r#"

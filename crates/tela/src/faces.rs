@@ -38,11 +38,20 @@
 //!       triangle's deepest point `y_e` (weights `b`, depth `d_e <= 0`) lies
 //!       on the surface, with normal `n = normal(y_e)`; the end triangle's
 //!       point with the same weights, `y1 = sum b p`, goes out to the
-//!       tangent plane there: `d = n . (z_e - y1) + SKIN_M` with
-//!       `z_e = y_e + n d_e` the surface point. The face is carried ahead of
-//!       the collider, as `project` carries a point. No sample inside: no
+//!       tangent plane there: `d = n . (z_e - y1) + s(y_e)` with
+//!       `z_e = y_e + n d_e` the surface point and `s` the skin of 2.3. The
+//!       face is carried ahead of the collider, as `project` carries a
+//!       point. No sample inside: no
 //!       correction. `T0` inside, or `N = 1`: the closest-point push of 2.3.
-//!    3. Closest-point push: `d` from 2.1 on `T1`, plus `SKIN_M`, if `d > 0`.
+//!    3. Closest-point push: `d` from 2.1 on `T1`, plus the skin
+//!       `s(y) = 2^-21 |y| + SKIN_M` at the deepest point `y` ([`face_skin`]),
+//!       if `d > 0`. The skin is the GPU's (faces.wgsl), and it leaves a face
+//!       it pushes out that far outside, so that a resting face does not sink
+//!       back in by a rounding's worth at the next step, and its clearance
+//!       certificate (below) outlasts the few steps after a push: on
+//!       paper-static draped over its sphere (r = 0.3 m, so `s` = 1.4e-7 m),
+//!       frames 480-500, 59 triangles a step needed a correction with
+//!       `SKIN_M` (1e-12 m) alone and 5 with this skin.
 //!    4. PBD point-triangle weights: `s = d / sum_j w_j b_j^2` and vertex `i`
 //!       of the triangle moves by `w_i b_i s n` (the deepest point moves by
 //!       exactly `d n`). A triangle with `d <= 0`, or no free weight, has none.
@@ -151,6 +160,16 @@ const CORE_M: f64 = 1e-12;
 const MAX_CERTIFIED: usize = 1 << 23;
 /// Rounding margin of a certified clearance, relative to the coordinates' size.
 const CERT_MARGIN: f64 = 1e-8;
+
+/// The skin of step 2.3 relative to the size of the deepest point's
+/// coordinates in the collider's frame: 2^-21, the GPU's `SKIN_REL`.
+pub const FACE_SKIN_REL: f64 = 4.76837158203125e-7;
+
+/// Step 2.3's skin at the point `y` (collider's frame): `2^-21 |y| + SKIN_M`, in m.
+#[inline]
+pub fn face_skin(y: DVec3) -> f64 {
+    FACE_SKIN_REL * y.length() + SKIN_M
+}
 
 /// How thick the collider is for the sampling of step 2.2, in m.
 pub fn face_thickness(shape: &Shape) -> f64 {
@@ -1129,7 +1148,7 @@ fn correction(
             let n = contact_normal(shape, ye, &te, motion);
             let y1 = t1[0] * b[0] + t1[1] * b[1] + t1[2] * b[2];
             let ze = ye + n * de;
-            let d = n.dot(ze - y1) + SKIN_M;
+            let d = n.dot(ze - y1) + face_skin(ye);
             return (push(d, b, wt, n), 0.0, DVec3::ZERO);
         }
         return none;
@@ -1148,7 +1167,7 @@ fn correction(
         let u = if shape.core_distance(y) > CORE_M { shape.normal(y) } else { DVec3::ZERO };
         return (None, (-d - margin()).max(0.0), u);
     }
-    (push(d + SKIN_M, b, wt, contact_normal(shape, y, &t1, motion)), 0.0, DVec3::ZERO)
+    (push(d + face_skin(y), b, wt, contact_normal(shape, y, &t1, motion)), 0.0, DVec3::ZERO)
 }
 
 /// Step 2.4: PBD point-triangle weights.

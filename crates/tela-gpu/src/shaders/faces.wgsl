@@ -54,9 +54,9 @@
 //    velocity treatment (restitution, friction relative to the collider's
 //    velocity at the point) with the normal it kept, and forgets it.
 //
-// The skin is collide.wgsl's (SKIN_REL scale + SKIN_MIN, scale = |p|) in
-// place of the CPU's 1e-12 m: f32 evaluates a depth to a few ulps of the
-// coordinates it cancels. The shader keeps every heavy function at one call
+// The skin is collide.wgsl's (SKIN_REL scale + SKIN_MIN, scale = |p|), as
+// the CPU's face skin (faces.rs face_skin): f32 evaluates a depth to a few
+// ulps of the coordinates it cancels. The shader keeps every heavy function at one call
 // site (state loops), so that a CPU driver's compiler does not inline copies.
 
 @group(0) @binding(8) var<storage, read_write> face_records: array<vec4<f32>>;
