@@ -38,18 +38,18 @@
 //!       triangle's deepest point `y_e` (weights `b`, depth `d_e <= 0`) lies
 //!       on the surface, with normal `n = normal(y_e)`; the end triangle's
 //!       point with the same weights, `y1 = sum b p`, goes out to the
-//!       tangent plane there: `d = n . (z_e - y1) + s(y_e)` with
-//!       `z_e = y_e + n d_e` the surface point and `s` the skin of 2.3. The
+//!       tangent plane there: `d = n . (z_e - y1) + skin(y_e)` with
+//!       `z_e = y_e + n d_e` the surface point and `skin` that of 2.3. The
 //!       face is carried ahead of the collider, as `project` carries a
-//!       point. No sample inside: no
-//!       correction. `T0` inside, or `N = 1`: the closest-point push of 2.3.
+//!       point. No sample inside: no correction. `T0` inside, or `N = 1`:
+//!       the closest-point push of 2.3.
 //!    3. Closest-point push: `d` from 2.1 on `T1`, plus the skin
-//!       `s(y) = 2^-21 |y| + SKIN_M` at the deepest point `y` ([`face_skin`]),
+//!       `skin(y) = 2^-21 |y| + SKIN_M` at the deepest point `y` ([`face_skin`]),
 //!       if `d > 0`. The skin is the GPU's (faces.wgsl), and it leaves a face
 //!       it pushes out that far outside, so that a resting face does not sink
 //!       back in by a rounding's worth at the next step, and its clearance
 //!       certificate (below) outlasts the few steps after a push: on
-//!       paper-static draped over its sphere (r = 0.3 m, so `s` = 1.4e-7 m),
+//!       paper-static draped over its sphere (r = 0.3 m: a skin of 1.4e-7 m),
 //!       frames 480-500, 59 triangles a step needed a correction with
 //!       `SKIN_M` (1e-12 m) alone and 5 with this skin.
 //!    4. PBD point-triangle weights: `s = d / sum_j w_j b_j^2` and vertex `i`

@@ -56,8 +56,9 @@
 //
 // The skin is collide.wgsl's (SKIN_REL scale + SKIN_MIN, scale = |p|), as
 // the CPU's face skin (faces.rs face_skin): f32 evaluates a depth to a few
-// ulps of the coordinates it cancels. The shader keeps every heavy function at one call
-// site (state loops), so that a CPU driver's compiler does not inline copies.
+// ulps of the coordinates it cancels. The shader keeps every heavy function
+// at one call site (state loops), so that a CPU driver's compiler does not
+// inline copies.
 
 @group(0) @binding(8) var<storage, read_write> face_records: array<vec4<f32>>;
 
